@@ -1,0 +1,26 @@
+# mmr: two commands.  `make test` and `make demo` set everything up first if needed.
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+ENV := source scripts/env.sh &&
+# Every make target keeps DDS on this host and in a domain of its own (see docs/network.md).
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 90) + 101 )))
+
+.PHONY: setup build test lint format clean
+
+setup:  ## create .venv, fix the wheels' CMake paths, colcon build (idempotent)
+	bash scripts/setup.sh
+
+build: setup
+
+lint: setup  ## ruff: lint and format check
+	$(ENV) ruff check . && ruff format --check .
+
+format: setup
+	$(ENV) ruff format . && ruff check --fix .
+
+test: setup lint  ## setup if needed, build, lint, the whole test suite
+	$(ENV) python -m pytest
+
+clean:  ## remove build outputs (keeps .venv)
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

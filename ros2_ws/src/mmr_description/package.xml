@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>mmr_description</name>
+  <version>0.1.0</version>
+  <description>URDF/xacro models of the mobile manipulator robot and the carried object (parameter sets thesis_sim and mob_ets).</description>
+  <maintainer email="eng@mmr.local">mmr engineers</maintainer>
+  <license>Apache-2.0</license>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

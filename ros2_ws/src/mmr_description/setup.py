@@ -1,0 +1,30 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'mmr_description'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.py')),
+        ('share/' + package_name + '/urdf', glob('urdf/*')),
+        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='mmr engineers',
+    maintainer_email='eng@mmr.local',
+    description='URDF/xacro models of the mobile manipulator robot and the carried object (parameter sets thesis_sim and mob_ets).',
+    license='Apache-2.0',
+    entry_points={
+        # An executable appears here when its node works (no placeholders).
+        'console_scripts': [],
+    },
+)
