@@ -3,7 +3,7 @@
 <package format="3">
   <name>mmr_control</name>
   <version>0.1.0</version>
-  <description>Control library (VDC kinematics/dynamics, coordinated laws; pure numpy/pinocchio) and the coordinator and controller nodes.</description>
+  <description>VDC control library (numpy/pinocchio) and the coordinator and controller nodes.</description>
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 

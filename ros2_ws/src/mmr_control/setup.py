@@ -21,7 +21,7 @@ setup(
     zip_safe=True,
     maintainer='mmr engineers',
     maintainer_email='eng@mmr.local',
-    description='Control library (VDC kinematics/dynamics, coordinated laws; pure numpy/pinocchio) and the coordinator and controller nodes.',
+    description='VDC control library (numpy/pinocchio) and the coordinator and controller nodes.',
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).

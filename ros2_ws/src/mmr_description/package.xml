@@ -3,7 +3,7 @@
 <package format="3">
   <name>mmr_description</name>
   <version>0.1.0</version>
-  <description>URDF/xacro models of the mobile manipulator robot and the carried object (parameter sets thesis_sim and mob_ets).</description>
+  <description>URDF/xacro of the mobile manipulator and the object (thesis_sim, mob_ets).</description>
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 

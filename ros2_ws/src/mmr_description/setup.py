@@ -21,7 +21,7 @@ setup(
     zip_safe=True,
     maintainer='mmr engineers',
     maintainer_email='eng@mmr.local',
-    description='URDF/xacro models of the mobile manipulator robot and the carried object (parameter sets thesis_sim and mob_ets).',
+    description='URDF/xacro of the mobile manipulator and the object (thesis_sim, mob_ets).',
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).

@@ -3,7 +3,7 @@
 <package format="3">
   <name>mmr_hw</name>
   <version>0.1.0</version>
-  <description>Lab hardware: Zigbee/XBee base-board link, Dynamixel MX-64T bus, the hw node and device emulators.</description>
+  <description>Lab hardware: XBee base link, Dynamixel MX-64T bus, hw node, device emulators.</description>
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 

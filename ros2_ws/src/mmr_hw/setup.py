@@ -21,7 +21,7 @@ setup(
     zip_safe=True,
     maintainer='mmr engineers',
     maintainer_email='eng@mmr.local',
-    description='Lab hardware: Zigbee/XBee base-board link, Dynamixel MX-64T bus, the hw node and device emulators.',
+    description='Lab hardware: XBee base link, Dynamixel MX-64T bus, hw node, device emulators.',
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).

@@ -3,7 +3,7 @@
 <package format="3">
   <name>mmr_sim</name>
   <version>0.1.0</version>
-  <description>PyBullet simulation of N mobile manipulators carrying one object, and the sim node.</description>
+  <description>PyBullet simulation of N mobile manipulators carrying one object; the sim node.</description>
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 

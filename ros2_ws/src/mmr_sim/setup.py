@@ -21,7 +21,7 @@ setup(
     zip_safe=True,
     maintainer='mmr engineers',
     maintainer_email='eng@mmr.local',
-    description='PyBullet simulation of N mobile manipulators carrying one object, and the sim node.',
+    description='PyBullet simulation of N mobile manipulators carrying one object; the sim node.',
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).
