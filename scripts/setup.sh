@@ -59,8 +59,11 @@ STAMP="$VENV/.mmr-requirements.sha256"
 WANT="$(cat "${REQS[@]}" | sha256sum | cut -d' ' -f1)"
 if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; then
   step "installing the pinned requirements into $VENV (a few minutes the first time)"
-  "$VPY" -m pip install --disable-pip-version-check -q --upgrade pip==26.3
-  "$VPY" -m pip install --disable-pip-version-check -q "${REQS[@]/#/-r}"
+  # (this machine's pip.conf may name local indexes that do not exist: drop those warnings)
+  pipq() { "$VPY" -m pip install --disable-pip-version-check -q "$@" \
+             2> >(grep -v 'is ignored: it is neither a file nor a directory' >&2); }
+  pipq --upgrade pip==26.3
+  pipq "${REQS[@]/#/-r}"
   echo "$WANT" > "$STAMP"
 else
   step "requirements unchanged, nothing to install"
