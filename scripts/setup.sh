@@ -21,9 +21,13 @@ step() { echo "setup: $*"; }
 
 # --- prerequisites: one clear sentence each ---------------------------------------------------
 if [ -z "${PYTHON:-}" ]; then
+  # The first candidate that runs and is 3.11/3.12 (pyenv shims exist for versions not selected).
   for cand in python3.11 python3.12 python3; do
-    if command -v "$cand" >/dev/null 2>&1; then PYTHON="$cand"; break; fi
+    if "$cand" -c 'import sys; sys.exit(sys.version_info[:2] not in ((3, 11), (3, 12)))' 2>/dev/null; then
+      PYTHON="$cand"; break
+    fi
   done
+  PYTHON="${PYTHON:-python3}"
 fi
 [ -n "${PYTHON:-}" ] || die "no Python found: install CPython 3.11 or 3.12 (or set PYTHON=/path/to/python3.11)."
 PYVER="$("$PYTHON" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")' 2>/dev/null)" \
