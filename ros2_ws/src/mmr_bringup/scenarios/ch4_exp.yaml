@@ -1,0 +1,17 @@
+# Thesis Ch. 4.6: the Mob_ETS robots carry the object from (0.1, -0.1, 0.42, 0) to
+# (3, -0.1, 0.47, 0) along x with a sinusoid along y; VDC with the experimental gains
+# (the thesis samples at 0.015 s over Zigbee; here the arm loop runs at 200 Hz).
+# Duration 30 s and amplitude 0.2 m are CHOSEN (not printed).
+name: ch4_exp
+description: Ch. 4 experiment trajectory on the lab robots' parameter set
+thesis: Ch. 4.6, Figs. 4.10-4.15
+params: mob_ets
+law: vdc
+gains: {vdc: ch4_exp, computed_torque: ch4_exp}
+duration: 32.0
+robots:
+  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: sinusoid_y, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, -0.1, 0.47, 0.0], duration: 30.0, amplitude: 0.2, periods: 1}
+internal_force: {lambda_d: [0.0, 0.0, 0.0]}
+workspace: {x: [-1.0, 4.0], y: [-1.5, 1.5], z: [0.3, 0.6]}

@@ -1,0 +1,24 @@
+# Thesis Ch. 4.5: two 6-DoF MMRs carry the object from (2, 0.5, 1, 0) to (5, 0.5, 1, 0) along x
+# with a sinusoid along y, no rotation; VDC with the Ch. 4 simulation gains. The thesis prints
+# neither the duration nor the sinusoid's amplitude: 20 s and 0.25 m (one period) are CHOSEN.
+name: ch4_sim
+description: Ch. 4 simulation, VDC coordinated control, 30 % parameter mismatch
+thesis: Ch. 4.5, Figs. 4.7-4.8
+params: thesis_sim
+law: vdc
+gains: {vdc: ch4_sim, computed_torque: ch4_sim}
+duration: 22.0
+control_period: 0.005
+robots:
+  # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y.
+  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: sinusoid_y, start: [2.0, 0.5, 1.0, 0.0], goal: [5.0, 0.5, 1.0, 0.0], duration: 20.0, amplitude: 0.25, periods: 1}
+internal_force: {lambda_d: [0.0, 0.0, 0.0]}
+workspace: {x: [0.0, 7.0], y: [-1.5, 2.5], z: [0.5, 1.5]}
+world:
+  truth:
+    # 30 % model mismatch: the simulated links and object are heavier than the controllers
+    # believe (the nominal URDF); this is what the adaptive laws exist for.
+    mass_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
+    inertia_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}

@@ -1,0 +1,19 @@
+# Ch. 4.5 trajectory carried by three robots spaced evenly around the object: the same code, only
+# the scenario changes (the VDC promise).
+name: ch4_sim_3robots
+description: Ch. 4 simulation trajectory with three robots on a ring, 30 % mismatch
+thesis: Ch. 4.5 (extension to N = 3)
+params: thesis_sim
+law: vdc
+gains: {vdc: ch4_sim, computed_torque: ch4_sim}
+duration: 22.0
+robots: {layout: ring, count: 3, radius: 0.5, height: 0.0}
+trajectory: {type: sinusoid_y, start: [2.0, 0.5, 1.0, 0.0], goal: [5.0, 0.5, 1.0, 0.0], duration: 20.0, amplitude: 0.25, periods: 1}
+internal_force: {lambda_d: [0.0, 0.0, 0.0]}
+workspace: {x: [0.0, 7.0], y: [-1.5, 2.5], z: [0.5, 1.5]}
+world:
+  truth:
+    # 30 % model mismatch: the simulated links and object are heavier than the controllers
+    # believe (the nominal URDF); this is what the adaptive laws exist for.
+    mass_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
+    inertia_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}

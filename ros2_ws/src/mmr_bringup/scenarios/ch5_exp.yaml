@@ -1,0 +1,15 @@
+# Thesis Ch. 5.6: Mob_ETS, (0, -0.1, 0.42, 0) -> (3, -0.1, 0.47, 0), sinusoid along y,
+# lambda_Id = [1, 0, 0]. Duration 30 s, amplitude 0.2 m CHOSEN.
+name: ch5_exp
+description: Ch. 5 experiment trajectory on the lab robots' parameter set
+thesis: Ch. 5.6, Figs. 5.15-5.17
+params: mob_ets
+law: vdc
+gains: {vdc: ch4_exp, computed_torque: ch4_exp}
+duration: 32.0
+robots:
+  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: sinusoid_y, start: [0.0, -0.1, 0.42, 0.0], goal: [3.0, -0.1, 0.47, 0.0], duration: 30.0, amplitude: 0.2, periods: 1}
+internal_force: {lambda_d: [1.0, 0.0, 0.0]}
+workspace: {x: [-1.0, 4.0], y: [-1.5, 1.5], z: [0.3, 0.6]}

@@ -1,0 +1,23 @@
+# Thesis Ch. 5.5, first trajectory: (1, 0, 1, 0) -> (2, -0.5, 1, 3*pi/2), translation in x-y and
+# rotation about z; lambda_Id = [5, 0, 0]. The Ch. 5 law (vdc_lyapunov) comes with its own
+# issue; until then the scenario runs with the laws available. Duration 20 s CHOSEN.
+name: ch5_sim1
+description: Ch. 5 simulation 1, x-y translation with 3*pi/2 rotation
+thesis: Ch. 5.5, Figs. 5.5-5.8
+params: thesis_sim
+law: vdc
+gains: {vdc: ch4_sim, computed_torque: ch4_sim}
+duration: 22.0
+robots:
+  # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y.
+  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: point_to_point, start: [1.0, 0.0, 1.0, 0.0], goal: [2.0, -0.5, 1.0, 4.71238898038469], duration: 20.0}
+internal_force: {lambda_d: [5.0, 0.0, 0.0]}
+workspace: {x: [-2.0, 5.0], y: [-3.0, 3.0], z: [0.5, 1.5]}
+world:
+  truth:
+    # 30 % model mismatch: the simulated links and object are heavier than the controllers
+    # believe (the nominal URDF); this is what the adaptive laws exist for.
+    mass_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
+    inertia_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}

@@ -1,0 +1,15 @@
+# Thesis Ch. 6.4, test 1: Mob_ETS, (0.1, -0.1, 0.42, 0) -> (3, 5, 0.47, 0), straight in x-y-z,
+# no rotation (the thesis tests a 5-DoF arm here; this stack's arm has 4 joints, see
+# docs/models.md). Duration 40 s CHOSEN.
+name: ch6_exp1
+description: Ch. 6 experiment 1, straight x-y-z displacement
+thesis: Ch. 6.4, Figs. 6.6-6.7
+params: mob_ets
+law: vdc
+gains: {vdc: ch4_exp, computed_torque: ch4_exp}
+duration: 42.0
+robots:
+  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: point_to_point, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, 5.0, 0.47, 0.0], duration: 40.0}
+workspace: {x: [-1.0, 4.0], y: [-1.0, 6.0], z: [0.3, 0.6]}

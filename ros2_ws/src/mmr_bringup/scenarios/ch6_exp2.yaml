@@ -1,0 +1,15 @@
+# Thesis Ch. 6.4, test 2: the same start and goal as test 1 with a sinusoid along y (the
+# backstepping-vs-computed-torque comparison of Figs. 6.10-6.12). Duration 40 s, amplitude 0.3 m
+# CHOSEN.
+name: ch6_exp2
+description: Ch. 6 experiment 2, sinusoidal trajectory
+thesis: Ch. 6.4, Figs. 6.8-6.12
+params: mob_ets
+law: vdc
+gains: {vdc: ch4_exp, computed_torque: ch4_exp}
+duration: 42.0
+robots:
+  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: sinusoid_y, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, 5.0, 0.47, 0.0], duration: 40.0, amplitude: 0.3, periods: 1}
+workspace: {x: [-1.0, 4.0], y: [-1.0, 6.0], z: [0.3, 0.6]}

@@ -1,0 +1,23 @@
+# Thesis Ch. 7.4: the object trajectory given by its velocity
+# x_od' = [cos(sin t + pi/2), sin(sin t + pi/2), 0, cos t + 0.01 cos t], lambda_Id = [5, 0, 0].
+# Start pose and the 12 s duration CHOSEN (not printed).
+name: ch7_sim
+description: Ch. 7 simulation, velocity-defined trajectory
+thesis: Ch. 7.4, Figs. 7.3-7.8
+params: thesis_sim
+law: vdc
+gains: {vdc: ch4_sim, computed_torque: ch4_sim}
+duration: 12.0
+robots:
+  # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y.
+  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: velocity_ch7, start: [2.0, 0.5, 1.0, 0.0], duration: 12.0}
+internal_force: {lambda_d: [5.0, 0.0, 0.0]}
+workspace: {x: [0.0, 5.0], y: [-1.0, 12.0], z: [0.5, 1.5]}
+world:
+  truth:
+    # 30 % model mismatch: the simulated links and object are heavier than the controllers
+    # believe (the nominal URDF); this is what the adaptive laws exist for.
+    mass_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
+    inertia_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}

@@ -1,0 +1,361 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Scenario files: one YAML says everything about a run, and every node reads the same file.
+
+A scenario names the parameter set, the robots and where each grasps the object, the object
+trajectory, the control law and its named gain set, the internal-force reference, the
+workspace, and the simulated "truth" (model mismatch and disturbances). The sim node, the
+coordinator, every controller, the ``mmr`` command and the launch file all load it through
+:meth:`Scenario.load`, so each fact has one place. The schema is in ``docs/scenarios.md``.
+
+No rclpy here: loading and validating a scenario is pure.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mmr_control.trajectory import ObjectTrajectory, check_workspace, trajectory_from_config
+
+__all__ = ['LAWS', 'Scenario', 'ScenarioRobot', 'ScenarioError', 'load_gain_sets']
+
+#: Control laws the controller node implements (``controller`` parameter ``law``).
+LAWS: tuple[str, ...] = ('vdc', 'computed_torque')
+
+_PARAMETER_SETS = ('thesis_sim', 'mob_ets')
+_TOP_KEYS = {
+    'name',
+    'description',
+    'thesis',
+    'params',
+    'law',
+    'gains',
+    'duration',
+    'control_period',
+    'robots',
+    'trajectory',
+    'internal_force',
+    'workspace',
+    'world',
+    'domain_id',
+}
+#: Keys of the ``world`` section the scenario owns itself (not to be repeated there).
+_WORLD_OWNED = ('params', 'robots', 'object', 'control_period')
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot run; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class ScenarioRobot:
+    """One robot of the team.
+
+    Attributes
+    ----------
+    name : str
+        Namespace without slash, e.g. ``mmr1``.
+    grasp : tuple of 6 floats
+        ^oT_ic: the grasp frame {T_ic} in the object frame {O}, x y z [m] roll pitch yaw [rad].
+        The grasp frame's x axis is the approach direction of the hand (docs/models.md).
+    """
+
+    name: str
+    grasp: tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. Build it with :meth:`load` or :meth:`from_dict`."""
+
+    name: str
+    description: str
+    thesis: str
+    params: str
+    law: str
+    gain_set: str
+    gains: Mapping[str, Any]
+    duration: float
+    control_period: float
+    robots: tuple[ScenarioRobot, ...]
+    trajectory_config: Mapping[str, Any]
+    internal_force: Mapping[str, Any]
+    workspace: Mapping[str, Any]
+    world: Mapping[str, Any]
+    source: str = '<dict>'
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def load(
+        cls,
+        path: str | Path,
+        *,
+        law: str | None = None,
+        robots: int | None = None,
+        duration: float | None = None,
+    ) -> Scenario:
+        """Read and validate a scenario file, with the ``mmr run`` overrides applied.
+
+        Raises
+        ------
+        ScenarioError
+            If the file is missing or not YAML, or any key is missing, unknown or bad.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise ScenarioError(f'scenario file {path} does not exist')
+        try:
+            with open(path, encoding='utf-8') as f:
+                data = yaml.safe_load(f)
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
+        return cls.from_dict(data, source=str(path), law=law, robots=robots, duration=duration)
+
+    @classmethod
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        *,
+        source: str = '<dict>',
+        law: str | None = None,
+        robots: int | None = None,
+        duration: float | None = None,
+    ) -> Scenario:
+        """Validate a scenario mapping; see :meth:`load`."""
+
+        def fail(msg: str) -> ScenarioError:
+            return ScenarioError(f'{source}: {msg}')
+
+        if not isinstance(data, Mapping):
+            raise fail('a scenario must be a YAML mapping')
+        unknown = sorted(set(data) - _TOP_KEYS)
+        if unknown:
+            raise fail(f'unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}')
+        for key in ('name', 'params', 'law', 'gains', 'duration', 'robots', 'trajectory'):
+            if key not in data:
+                raise fail(f'missing key {key!r}')
+        params = data['params']
+        if params not in _PARAMETER_SETS:
+            raise fail(f'params: unknown parameter set {params!r}; known: {list(_PARAMETER_SETS)}')
+        law = data['law'] if law is None else law
+        if law not in LAWS:
+            raise fail(f'law: unknown control law {law!r}; known: {list(LAWS)}')
+        gain_set, gains = _resolve_gains(data['gains'], law, fail)
+        dur = _positive(data['duration'] if duration is None else duration, 'duration', fail)
+        period = _positive(data.get('control_period', 0.005), 'control_period', fail)
+        team = _robots(data['robots'], robots, fail)
+        try:
+            traj = trajectory_from_config(dict(data['trajectory']))
+        except (ValueError, TypeError) as exc:
+            raise fail(str(exc)) from None
+        workspace = dict(data.get('workspace') or {})
+        try:
+            check_workspace(traj, workspace)
+        except ValueError as exc:
+            raise fail(str(exc)) from None
+        internal = dict(data.get('internal_force') or {})
+        _check_internal_force(internal, len(team), fail)
+        world = dict(data.get('world') or {})
+        owned = sorted(set(world) & set(_WORLD_OWNED))
+        if owned:
+            raise fail(
+                f'world: {owned} are given at the top level of the scenario (params, robots, '
+                f'trajectory start, control_period), not in world'
+            )
+        return cls(
+            name=str(data['name']),
+            description=str(data.get('description', '')),
+            thesis=str(data.get('thesis', '')),
+            params=params,
+            law=law,
+            gain_set=gain_set,
+            gains=gains,
+            duration=dur,
+            control_period=period,
+            robots=team,
+            trajectory_config=dict(data['trajectory']),
+            internal_force=internal,
+            workspace=workspace,
+            world=world,
+            source=source,
+        )
+
+    # -- derived ------------------------------------------------------------------------------
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        return tuple(r.name for r in self.robots)
+
+    def trajectory(self) -> ObjectTrajectory:
+        """A fresh trajectory object (cheap, but not free for the velocity type)."""
+        return trajectory_from_config(dict(self.trajectory_config))
+
+    def object_start_pose(self) -> list[float]:
+        """Object pose at t = 0: x y z [m] roll pitch yaw [rad] (yaw-only trajectories)."""
+        x = self.trajectory().start().x
+        return [float(x[0]), float(x[1]), float(x[2]), 0.0, 0.0, float(x[3])]
+
+    def world_dict(self) -> dict[str, Any]:
+        """The sim's world mapping (``mmr_sim`` ``WorldConfig.from_dict``) for this scenario."""
+        world = copy.deepcopy(dict(self.world))
+        world['params'] = self.params
+        world['control_period'] = self.control_period
+        world['object'] = {'pose': self.object_start_pose()}
+        world['robots'] = [{'name': r.name, 'grasp': list(r.grasp)} for r in self.robots]
+        return world
+
+
+# -- helpers ----------------------------------------------------------------------------------
+def _positive(value: Any, key: str, fail) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise fail(f'{key}: expected a number, got {value!r}') from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise fail(f'{key}: must be a positive number, got {value!r}')
+    return v
+
+
+def _robots(spec: Any, count: int | None, fail) -> tuple[ScenarioRobot, ...]:
+    """Explicit list ``[{name, grasp}, ...]`` or a ring ``{count, radius, height, yaw0}``."""
+    if isinstance(spec, Mapping):
+        allowed = {'layout', 'count', 'radius', 'height', 'yaw0'}
+        unknown = sorted(set(spec) - allowed)
+        if unknown:
+            raise fail(f'robots: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
+        if spec.get('layout') != 'ring':
+            raise fail("robots: a mapping must say layout: ring (or give a list of robots)")
+        n = int(spec.get('count', 2) if count is None else count)
+        radius = _positive(spec.get('radius'), 'robots.radius', fail)
+        height = float(spec.get('height', 0.0))
+        yaw0 = float(spec.get('yaw0', -math.pi / 2))
+        if n < 2:
+            raise fail(f'robots: a team needs at least 2 robots to carry the object, got {n}')
+        team = []
+        for i in range(n):
+            a = yaw0 + 2.0 * math.pi * i / n
+            # The hand approaches the object's centre: grasp x axis points inward.
+            team.append(
+                ScenarioRobot(
+                    f'mmr{i + 1}',
+                    (radius * math.cos(a), radius * math.sin(a), height, 0.0, 0.0, a + math.pi),
+                )
+            )
+        return tuple(team)
+    if not isinstance(spec, list):
+        raise fail('robots: expected a list of {name, grasp} or a ring layout mapping')
+    if count is not None and count != len(spec):
+        raise fail(
+            f'robots: --robots {count} asked, but this scenario lists {len(spec)} robots with '
+            f'their grasps; use a scenario with a ring layout to choose the count'
+        )
+    if len(spec) < 2:
+        raise fail(f'robots: a team needs at least 2 robots to carry the object, got {len(spec)}')
+    team, seen = [], set()
+    for i, r in enumerate(spec):
+        if not isinstance(r, Mapping) or set(r) - {'name', 'grasp'} or 'grasp' not in r:
+            raise fail(f'robots[{i}]: expected {{name, grasp: [x, y, z, roll, pitch, yaw]}}')
+        name = str(r.get('name', f'mmr{i + 1}'))
+        if name != f'mmr{i + 1}':
+            raise fail(f'robots[{i}].name: robots are named mmr1..mmrN in order, got {name!r}')
+        if name in seen:
+            raise fail(f'robots[{i}].name: duplicate {name!r}')
+        seen.add(name)
+        g = r['grasp']
+        if not (isinstance(g, list) and len(g) == 6 and all(_finite(v) for v in g)):
+            raise fail(
+                f'robots[{i}].grasp: expected 6 numbers x y z [m] roll pitch yaw [rad], got {g!r}'
+            )
+        team.append(ScenarioRobot(name, tuple(float(v) for v in g)))
+    grasp_points = [r.grasp[:3] for r in team]
+    for i in range(len(team)):
+        for j in range(i):
+            if math.dist(grasp_points[i], grasp_points[j]) < 1e-3:
+                raise fail(
+                    f'robots: {team[i].name} and {team[j].name} grasp the object at the same point'
+                )
+    return tuple(team)
+
+
+def _finite(v: Any) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def _check_internal_force(internal: dict, n: int, fail) -> None:
+    allowed = {'lambda_d', 'enabled', 'K_f', 'lambda_f'}
+    unknown = sorted(set(internal) - allowed)
+    if unknown:
+        raise fail(f'internal_force: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
+    lam = internal.get('lambda_d')
+    if lam is not None:
+        # λ_Id: 3 numbers (the thesis's [λ_Ix, λ_Iy, λ_Iz], squeezing along the grasp line) or
+        # the full 6(N-1) vector of (5.8)/(7.10).
+        if not (isinstance(lam, list) and len(lam) in (3, 6 * (n - 1)) and all(map(_finite, lam))):
+            raise fail(
+                f'internal_force.lambda_d: expected 3 or 6(N-1) = {6 * (n - 1)} numbers, '
+                f'got {lam!r}'
+            )
+    for key in ('K_f', 'lambda_f'):
+        if key in internal:
+            _positive(internal[key], f'internal_force.{key}', fail)
+
+
+def load_gain_sets() -> dict[str, dict[str, dict[str, Any]]]:
+    """The named gain sets of the thesis, ``{law: {set_name: {gain: value}}}``.
+
+    Read from ``config/gains.yaml`` of this package (installed share directory, or the source
+    tree when running from a checkout).
+    """
+    path = _config_dir() / 'gains.yaml'
+    with open(path, encoding='utf-8') as f:
+        return yaml.safe_load(f)
+
+
+def _config_dir() -> Path:
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+        try:
+            share = Path(get_package_share_directory('mmr_control')) / 'config'
+            if (share / 'gains.yaml').is_file():
+                return share
+        except PackageNotFoundError:
+            pass
+    except ImportError:
+        pass
+    return Path(__file__).resolve().parent.parent / 'config'
+
+
+def _resolve_gains(spec: Any, law: str, fail) -> tuple[str, dict[str, Any]]:
+    """A gain-set name (looked up for the law) or an inline mapping (checked against it)."""
+    sets = load_gain_sets()
+    if law not in sets:
+        raise fail(f'gains: no gain sets are defined for law {law!r}')
+    required = sets[law]['_required']
+    if isinstance(spec, str):
+        named = {k: v for k, v in sets[law].items() if not k.startswith('_')}
+        if spec not in named:
+            raise fail(f'gains: unknown gain set {spec!r} for law {law!r}; known: {sorted(named)}')
+        return spec, dict(named[spec])
+    if isinstance(spec, Mapping):
+        # A mapping keyed by law (so one scenario can be run with --law) or the gains themselves.
+        if law in spec and isinstance(spec[law], str | Mapping):
+            return _resolve_gains(spec[law], law, fail)
+        missing = sorted(set(required) - set(spec))
+        if missing:
+            raise fail(f'gains: missing {missing} for law {law!r} (required: {required})')
+        extra = sorted(set(spec) - set(required) - set(sets[law].get('_optional', [])))
+        if extra:
+            raise fail(f'gains: unknown gain(s) {extra} for law {law!r}')
+        for k in required:
+            _positive(spec[k], f'gains.{k}', fail)
+        return 'inline', dict(spec)
+    raise fail(f'gains: expected a gain-set name or a mapping, got {spec!r}')

@@ -1,0 +1,138 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Scenario loading: every shipped scenario validates; each bad input is one clear error."""
+
+import copy
+import math
+import pathlib
+
+import pytest
+import yaml
+
+from mmr_control.scenario import LAWS, Scenario, ScenarioError, load_gain_sets
+
+SCENARIOS = sorted(
+    (pathlib.Path(__file__).resolve().parents[2] / 'mmr_bringup' / 'scenarios').glob('*.yaml')
+)
+BASE = yaml.safe_load(SCENARIOS[[p.stem for p in SCENARIOS].index('ch4_sim')].read_text())
+
+
+def test_shipped_scenarios_load_and_name_themselves():
+    assert len(SCENARIOS) >= 10
+    for path in SCENARIOS:
+        s = Scenario.load(path)
+        assert s.name == path.stem
+        assert s.thesis.startswith('Ch.')
+        assert len(s.robots) >= 2
+        for law in LAWS:  # every shipped scenario can be run with every law
+            assert Scenario.load(path, law=law).gains
+
+
+def test_thesis_gain_sets_are_the_printed_numbers():
+    sets = load_gain_sets()
+    # Ch. 4.5: K_B = 25, K_a = 15, K_o = 50, K_λ = 5, ρ_o = 0.7, ρ_B = 0.8, ρ_a = 0.8.
+    sim = sets['vdc']['ch4_sim']
+    assert [sim[k] for k in ('K_B', 'K_a', 'K_o', 'K_lambda', 'rho_o', 'rho_B', 'rho_a')] == [
+        25,
+        15,
+        50,
+        5,
+        0.7,
+        0.8,
+        0.8,
+    ]
+    # Ch. 4.6: 2.5, 1.5, 5, 5, 0.7, 0.8, 0.8.
+    exp = sets['vdc']['ch4_exp']
+    assert [exp[k] for k in ('K_B', 'K_a', 'K_o', 'K_lambda', 'rho_o', 'rho_B', 'rho_a')] == [
+        2.5,
+        1.5,
+        5,
+        5,
+        0.7,
+        0.8,
+        0.8,
+    ]
+
+
+def test_world_dict_carries_the_one_copy_of_shared_facts():
+    s = Scenario.from_dict(BASE)
+    w = s.world_dict()
+    assert w['params'] == 'thesis_sim'
+    assert w['object']['pose'] == [2.0, 0.5, 1.0, 0.0, 0.0, 0.0]  # the trajectory's start
+    assert [r['name'] for r in w['robots']] == ['mmr1', 'mmr2']
+    assert w['truth']['mass_scale']['object'] == 1.3
+
+
+def test_ring_layout_gives_any_count_facing_the_centre():
+    d = copy.deepcopy(BASE)
+    d['robots'] = {'layout': 'ring', 'count': 2, 'radius': 0.5}
+    for n in (2, 3, 4):
+        s = Scenario.from_dict(d, robots=n)
+        assert s.robot_names == tuple(f'mmr{i + 1}' for i in range(n))
+        for r in s.robots:
+            x, y, _, _, _, yaw = r.grasp
+            assert math.hypot(x, y) == pytest.approx(0.5)
+            # The approach axis (grasp x) points at the object's centre.
+            assert math.cos(yaw) * x + math.sin(yaw) * y == pytest.approx(-0.5)
+
+
+def _bad(**changes):
+    d = copy.deepcopy(BASE)
+    for k, v in changes.items():
+        if v is None:
+            d.pop(k)
+        else:
+            d[k] = v
+    return d
+
+
+@pytest.mark.parametrize(
+    ('data', 'kwargs', 'match'),
+    [
+        (_bad(law='pid'), {}, r"law: unknown control law 'pid'"),
+        (BASE, {'law': 'pid'}, r"law: unknown control law 'pid'"),
+        (_bad(gains={'vdc': 'ch9'}), {}, r"unknown gain set 'ch9' for law 'vdc'"),
+        (_bad(gains={'K_B': 25.0}), {}, r"gains: missing \['K_a', 'K_lambda'"),
+        (_bad(gains=None), {}, r"missing key 'gains'"),
+        (_bad(params='ur5'), {}, r"unknown parameter set 'ur5'"),
+        (BASE, {'robots': 3}, r'--robots 3 asked, but this scenario lists 2 robots'),
+        (_bad(robots=[{'name': 'mmr1', 'grasp': [0, 0, 0, 0, 0, 0]}]), {}, 'at least 2 robots'),
+        (
+            _bad(
+                robots=[
+                    {'name': 'mmr1', 'grasp': [0, 0.5, 0, 0, 0, 0]},
+                    {'name': 'mmr2', 'grasp': [0, 0.5, 0, 0, 0, 0]},
+                ]
+            ),
+            {},
+            'mmr2 and mmr1 grasp the object at the same point',
+        ),
+        (
+            _bad(
+                robots=[
+                    {'name': 'mmr1', 'grasp': [0, 0.5, 0]},
+                    {'name': 'mmr2', 'grasp': [0, -0.5, 0, 0, 0, 0]},
+                ]
+            ),
+            {},
+            r'robots\[0\].grasp: expected 6 numbers',
+        ),
+        (_bad(internal_force={'lambda_d': [1, 2]}), {}, r'lambda_d: expected 3 or 6\(N-1\) = 6'),
+        (_bad(workspace={'x': [0, 4]}), {}, r'leaves the workspace: at t = .* x = 4\.\d+ m'),
+        (_bad(duration=-3), {}, 'duration: must be a positive number'),
+        (_bad(speed=3), {}, r"unknown key\(s\) \['speed'\]"),
+        (_bad(world={'robots': []}), {}, r"world: \['robots'\] are given at the top level"),
+    ],
+)
+def test_bad_scenarios_are_one_clear_error(data, kwargs, match):
+    with pytest.raises(ScenarioError, match=match) as info:
+        Scenario.from_dict(data, source='bad.yaml', **kwargs)
+    assert str(info.value).startswith('bad.yaml: ')
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(ScenarioError, match=r'scenario file .*nope.yaml does not exist'):
+        Scenario.load(tmp_path / 'nope.yaml')
+    bad = tmp_path / 'broken.yaml'
+    bad.write_text('name: [unclosed\n')
+    with pytest.raises(ScenarioError, match='not valid YAML'):
+        Scenario.load(bad)
