@@ -24,7 +24,6 @@ setup(
     description='PyBullet simulation of N mobile manipulators carrying one object; the sim node.',
     license='Apache-2.0',
     entry_points={
-        # An executable appears here when its node works (no placeholders).
-        'console_scripts': [],
+        'console_scripts': ['sim = mmr_sim.sim_node:main'],
     },
 )

@@ -1,0 +1,411 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The ``sim`` node: the PyBullet world (:class:`mmr_sim.world.SimWorld`) on the topic contract.
+
+Step pairing (lockstep): the state published after k control periods carries the stamp
+t_k = k * control_period (also on /clock); the command answering it carries ``step = k``. The sim
+waits (wall clock, up to ``command_timeout``) until every robot's command for step k arrived,
+re-publishing state k every ``republish_period`` meanwhile (a lost best-effort sample cannot
+stall the loop), then applies them and advances one control period. A robot whose command did
+not arrive is counted as a miss and gets zero torque for that period. In ``realtime`` the loop is
+paced by the wall clock; the latest valid command of each robot is held for up to
+``command_timeout``, after which the robot gets zero torque (one miss per period without a fresh
+command). See docs/sim.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from mmr_control import qos
+from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
+from mmr_sim.config import KNOWN_PARAMS, WorldConfig
+from mmr_sim.layout import default_world
+from mmr_sim.world import SimWorld, WorldState
+
+MODES = ('lockstep', 'realtime')
+
+
+class SimNode(Node):
+    """Publishes the world's state and applies the robots' torque commands (see module doc)."""
+
+    def __init__(self) -> None:
+        super().__init__('sim')
+        p = self._declare_parameters()
+        self.mode: str = p['mode']
+        self.control_period: float = p['control_period']
+        self.command_timeout: float = p['command_timeout']
+        self.republish_period: float = p['republish_period']
+        self.status_period: float = p['status_period']
+        self.startup_timeout: float = p['startup_timeout']
+        self.world = SimWorld(self._world_config(p), gui=p['gui'])
+        self.n = len(self.world.robots)
+        names = self.world.robot_names
+        self._joint_names = list(self.world.joint_names)
+        self._pub_clock = self.create_publisher(Clock, '/clock', qos.CLOCK)
+        self._pub_js = [
+            self.create_publisher(JointState, f'/{r}/joint_states', qos.STATE) for r in names
+        ]
+        self._pub_odom = [self.create_publisher(Odometry, f'/{r}/odom', qos.STATE) for r in names]
+        self._pub_wrench = [
+            self.create_publisher(WrenchStamped, f'/{r}/ee_wrench', qos.STATE) for r in names
+        ]
+        self._pub_obj = self.create_publisher(ObjectState, '/object/state', qos.STATE)
+        self._pub_status = self.create_publisher(SimStatus, '/sim/status', qos.STATUS)
+        # Inbox: lockstep keeps commands by step; realtime keeps the latest and its wall time.
+        self._by_step: list[dict[int, JointEffortCommand]] = [{} for _ in names]
+        self._latest: list[tuple[float, JointEffortCommand] | None] = [None] * self.n
+        self._fresh = [False] * self.n
+        self._subs = [
+            self.create_subscription(
+                JointEffortCommand,
+                f'/{r}/effort_command',
+                lambda msg, i=i: self._on_command(i, msg),
+                qos.COMMAND,
+            )
+            for i, r in enumerate(names)
+        ]
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self)
+        self._status_wall = time.monotonic()
+        self._status_sim = 0.0
+        self.get_logger().info(
+            f'{self.n} robots ({", ".join(names)}), params {self.world.config.params}, mode '
+            f'{self.mode}, physics {1.0 / self.world.config.physics_dt:g} Hz, control period '
+            f'{self.control_period} s'
+        )
+
+    # --- parameters ----------------------------------------------------------------------------
+    def _declare_parameters(self) -> dict:
+        specs = [
+            (
+                'world_file',
+                '',
+                'YAML world file (schema: docs/sim.md); empty: the default world '
+                'of "robots" robots around the object',
+            ),
+            ('params', 'thesis_sim', f'parameter set of mmr_description, one of {KNOWN_PARAMS}'),
+            ('robots', 2, 'number of robots N (with a world file it must match the file) [-]'),
+            ('mode', 'lockstep', 'stepping mode: lockstep | realtime'),
+            ('physics_rate_hz', 1000.0, 'physics rate [Hz]'),
+            ('control_period', 0.005, 'control period [s], a whole number of physics steps'),
+            (
+                'command_timeout',
+                0.5,
+                'lockstep: wall time to wait for the commands of a step '
+                '[s]; realtime: how long a command is held [s]',
+            ),
+            (
+                'republish_period',
+                0.05,
+                'lockstep: re-publish the state of a step while waiting '
+                'for its commands, every this wall time [s]',
+            ),
+            (
+                'startup_timeout',
+                10.0,
+                'lockstep: wall time to wait at start until every robot '
+                'has a command publisher [s] (0: do not wait)',
+            ),
+            ('status_period', 0.1, 'wall time between /sim/status messages [s]'),
+            ('gui', False, 'open the PyBullet GUI'),
+            (
+                'grasp_radius',
+                0.0,
+                'default world: grasp distance from the object origin [m] '
+                '(0: half the object y size)',
+            ),
+            (
+                'object_pose',
+                [0.0],
+                'default world: object pose x y z [m] roll pitch yaw [rad] '
+                '([0.0]: the parameter set default)',
+            ),
+        ]
+        out = {}
+        for name, default, desc in specs:
+            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
+            out[name] = self.get_parameter(name).value
+        if out['mode'] not in MODES:
+            raise ValueError(f'parameter mode: {out["mode"]!r} is not one of {MODES}')
+        if out['params'] not in KNOWN_PARAMS:
+            raise ValueError(
+                f'parameter params: unknown parameter set {out["params"]!r}; known: {KNOWN_PARAMS}'
+            )
+        if out['robots'] < 1:
+            raise ValueError(f'parameter robots: {out["robots"]} must be at least 1')
+        for name in (
+            'physics_rate_hz',
+            'control_period',
+            'command_timeout',
+            'republish_period',
+            'status_period',
+        ):
+            v = out[name]
+            if not (isinstance(v, float) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f'parameter {name}: {v!r} must be a positive number')
+        if not (math.isfinite(out['startup_timeout']) and out['startup_timeout'] >= 0.0):
+            raise ValueError(f'parameter startup_timeout: {out["startup_timeout"]!r} must be >= 0')
+        ratio = out['control_period'] * out['physics_rate_hz']
+        if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
+            raise ValueError(
+                f'parameter control_period: {out["control_period"]} s is not a whole number of '
+                f'physics steps at physics_rate_hz {out["physics_rate_hz"]}'
+            )
+        return out
+
+    def _world_config(self, p: dict) -> WorldConfig:
+        if p['world_file']:
+            path = Path(p['world_file'])
+            try:
+                d = yaml.safe_load(path.read_text(encoding='utf-8'))
+            except (OSError, yaml.YAMLError) as e:
+                raise ValueError(f'parameter world_file: cannot read {path}: {e}') from e
+            if not isinstance(d, dict):
+                raise ValueError(f'parameter world_file: {path} is not a YAML mapping')
+            for key in ('physics_dt', 'control_period'):
+                if key in d:
+                    raise ValueError(
+                        f'parameter world_file: {path} sets {key!r}; timing comes from the node '
+                        'parameters physics_rate_hz and control_period'
+                    )
+            n_file = len(d.get('robots') or [])
+            if n_file != p['robots']:
+                raise ValueError(
+                    f'parameter robots: {p["robots"]} but world_file {path} has {n_file} robots'
+                )
+            if d.get('params', 'thesis_sim') != p['params']:
+                raise ValueError(
+                    f'parameter params: {p["params"]!r} but world_file {path} uses '
+                    f'{d.get("params", "thesis_sim")!r}'
+                )
+        else:
+            pose = p['object_pose'] if len(p['object_pose']) == 6 else None
+            if len(p['object_pose']) not in (1, 6):
+                raise ValueError('parameter object_pose: expected 6 numbers (x y z r p y)')
+            d = default_world(p['params'], p['robots'], p['grasp_radius'], pose)
+        d = dict(d)
+        d['physics_dt'] = 1.0 / p['physics_rate_hz']
+        d['control_period'] = p['control_period']
+        return WorldConfig.from_dict(d)
+
+    # --- commands ------------------------------------------------------------------------------
+    def _on_command(self, i: int, msg: JointEffortCommand) -> None:
+        if self.mode == 'lockstep':
+            if msg.step >= self.world.step_count and msg.step not in self._by_step[i]:
+                self._by_step[i][msg.step] = msg
+        else:
+            self._latest[i] = (time.monotonic(), msg)
+            self._fresh[i] = True
+
+    def _apply(self, i: int, msg: JointEffortCommand) -> None:
+        result = self.world.set_command(i, list(msg.name), list(msg.effort))
+        if result != 'ok':
+            self.get_logger().warn(
+                f'{self.world.robot_names[i]} step {msg.step}: command {result}',
+                throttle_duration_sec=1.0,
+            )
+
+    # --- the loop ------------------------------------------------------------------------------
+    def run(self) -> None:
+        """Step until shutdown (lockstep or realtime)."""
+        if self.mode == 'lockstep' and self.startup_timeout > 0.0:
+            self._wait_for_publishers()
+        state = self.world.state()
+        self._publish(state)
+        t_next = time.monotonic()
+        while self.context.ok():
+            k = self.world.step_count
+            if self.mode == 'lockstep':
+                self._gather_lockstep(k, state)
+            else:
+                t_next += self.control_period
+                self._gather_realtime(t_next)
+            if not self.context.ok():
+                break
+            state = self.world.step()
+            self._publish(state)
+            self._maybe_status(state)
+
+    def _spin(self, timeout: float) -> None:
+        self._executor.spin_once(timeout_sec=max(0.0, timeout))
+
+    def _wait_for_publishers(self) -> None:
+        deadline = time.monotonic() + self.startup_timeout
+        while self.context.ok() and time.monotonic() < deadline:
+            if all(s.get_publisher_count() > 0 for s in self._subs) and all(
+                p.get_subscription_count() > 0 for p in self._pub_js
+            ):
+                return
+            self._spin(0.02)
+        if self.context.ok():
+            self.get_logger().warn(
+                f'not every robot has a controller after {self.startup_timeout} s: starting anyway'
+            )
+
+    def _gather_lockstep(self, k: int, state: WorldState) -> None:
+        t0 = time.monotonic()
+        deadline = t0 + self.command_timeout
+        t_repub = t0 + self.republish_period
+        while self.context.ok():
+            if all(k in box for box in self._by_step):
+                break
+            now = time.monotonic()
+            if now >= deadline:
+                break
+            if now >= t_repub:
+                self._publish(state)
+                t_repub = now + self.republish_period
+            self._spin(min(deadline, t_repub) - now)
+        for i, box in enumerate(self._by_step):
+            msg = box.pop(k, None)
+            if msg is None:
+                self.world.miss(i)
+            else:
+                self._apply(i, msg)
+            for s in [s for s in box if s <= k]:
+                del box[s]
+
+    def _gather_realtime(self, t_next: float) -> None:
+        while self.context.ok():
+            now = time.monotonic()
+            if now >= t_next:
+                break
+            self._spin(t_next - now)
+        now = time.monotonic()
+        for i in range(self.n):
+            latest = self._latest[i]
+            if self._fresh[i]:
+                self._apply(i, latest[1])
+                self._fresh[i] = False
+            else:
+                self.world.miss(i)
+                if latest is not None and now - latest[0] <= self.command_timeout:
+                    # Held, as a servo keeps its last goal: re-apply it after the miss.
+                    self._apply(i, latest[1])
+
+    # --- publishing ----------------------------------------------------------------------------
+    def _publish(self, s: WorldState) -> None:
+        stamp = _stamp(s.step * self.control_period)
+        clock = Clock()
+        clock.clock = stamp
+        self._pub_clock.publish(clock)
+        for i, (r, name) in enumerate(zip(s.robots, self.world.robot_names, strict=True)):
+            js = JointState()
+            js.header.stamp = stamp
+            js.name = self._joint_names
+            js.position = r.q.tolist()
+            js.velocity = r.dq.tolist()
+            js.effort = r.tau.tolist()
+            self._pub_js[i].publish(js)
+            od = Odometry()
+            od.header.stamp = stamp
+            od.header.frame_id = 'world'
+            od.child_frame_id = f'{name}/base_link'
+            _set_pose(od.pose.pose, r.base_position, r.base_orientation)
+            _set_twist(od.twist.twist, r.base_twist)
+            self._pub_odom[i].publish(od)
+            w = WrenchStamped()
+            w.header.stamp = stamp
+            w.header.frame_id = f'{name}/grasp'
+            (
+                w.wrench.force.x,
+                w.wrench.force.y,
+                w.wrench.force.z,
+                w.wrench.torque.x,
+                w.wrench.torque.y,
+                w.wrench.torque.z,
+            ) = r.ee_wrench.tolist()
+            self._pub_wrench[i].publish(w)
+        if s.object_position is not None:
+            o = ObjectState()
+            o.header.stamp = stamp
+            o.header.frame_id = 'world'
+            o.source = 'sim_truth'
+            _set_pose(o.pose, s.object_position, s.object_orientation)
+            _set_twist(o.twist, s.object_twist)
+            self._pub_obj.publish(o)
+
+    def _maybe_status(self, s: WorldState, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._status_wall < self.status_period:
+            return
+        msg = SimStatus()
+        msg.header.stamp = _stamp(s.time)
+        msg.mode = self.mode
+        msg.step = s.step
+        msg.physics_dt = self.world.config.physics_dt
+        msg.control_period = self.control_period
+        msg.robot_names = self.world.robot_names
+        cnt = self.world.counters()
+        msg.missed_commands = cnt['missed']
+        msg.clamped_commands = cnt['clamped']
+        msg.rejected_commands = cnt['rejected']
+        msg.grasp_error = s.grasp_error
+        msg.grasp_error_max = s.grasp_error_max
+        wall = now - self._status_wall
+        msg.real_time_factor = (s.time - self._status_sim) / wall if wall > 0 else 0.0
+        self._status_wall, self._status_sim = now, s.time
+        self._pub_status.publish(msg)
+
+    def destroy_node(self) -> None:
+        """Disconnect PyBullet, then destroy the node."""
+        self.world.close()
+        self._executor.shutdown(timeout_sec=0.0)
+        super().destroy_node()
+
+
+def _stamp(t: float):
+    from builtin_interfaces.msg import Time
+
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _set_pose(pose, p, q) -> None:
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in p)
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = (
+        float(v) for v in q
+    )
+
+
+def _set_twist(tw, v) -> None:
+    tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z = (
+        float(x) for x in v
+    )
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run mmr_sim sim``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = SimNode()
+        except ValueError as e:
+            print(f'sim: {e}', file=sys.stderr)
+            return 1
+        node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,655 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The PyBullet world: N torque-driven mobile manipulators rigidly grasping one object.
+
+Pure core: no rclpy. One ``BulletClient`` per :class:`SimWorld`, DIRECT unless ``gui=True``.
+
+Conventions (docs/sim.md):
+
+- Poses are (position [m], quaternion x y z w). Twists are body twists [linear; angular] of a
+  frame expressed in that frame (thesis (4.1)), shape (6,).
+- PyBullet reports a body's *inertial* frame; every pose and twist here is of the URDF link
+  frame, converted through the link's local inertial frame.
+- ``ee_wrench[i]`` is the wrench the end-effector of robot i exerts ON the object,
+  ^{T_ic}F = [force [N]; torque about the grasp origin [N.m]] in the grasp frame {T_ic}.
+- A rejected command (NaN/inf, wrong length, unknown or missing joint names) is never applied:
+  the robot gets zero torque until its next valid command. A missed control period
+  (:meth:`SimWorld.miss`) also applies zero torque.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+from pybullet_utils import bullet_client
+
+from mmr_sim.config import RobotConfig, WorldConfig
+
+#: Start of the grasp solver when a robot gives no ``q_arm_guess``: elbow up, wrist down [rad].
+DEFAULT_Q_ARM_GUESS = (0.0, 0.6, -1.4, 0.8)
+#: Mass given to URDF links without an <inertial> (Bullet would give them 1 kg) [kg].
+_MASSLESS = 0.0
+
+
+# --- small SE(3) helpers (numpy; quaternions x y z w as PyBullet) ------------------------------
+def quat_to_rot(q: Sequence[float]) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w)."""
+    return np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
+
+
+def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of URDF roll-pitch-yaw angles [rad] (R = Rz(y) Ry(p) Rx(r))."""
+    return tuple(pb.getQuaternionFromEuler(rpy))
+
+
+def _homog(p: Sequence[float], q: Sequence[float]) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = quat_to_rot(q)
+    T[:3, 3] = p
+    return T
+
+
+def _pq(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position (3,) and quaternion (x, y, z, w) (4,) of a homogeneous transform."""
+    R = T[:3, :3]
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
+    x = math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0
+    y = math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0
+    z = math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0
+    x = math.copysign(x, R[2, 1] - R[1, 2])
+    y = math.copysign(y, R[0, 2] - R[2, 0])
+    z = math.copysign(z, R[1, 0] - R[0, 1])
+    q = np.array([x, y, z, w])
+    return T[:3, 3].copy(), q / np.linalg.norm(q)
+
+
+def _inv(T: np.ndarray) -> np.ndarray:
+    Ti = np.eye(4)
+    Ti[:3, :3] = T[:3, :3].T
+    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return Ti
+
+
+def rotation_angle(R: np.ndarray) -> float:
+    """Angle [rad] of a rotation matrix (3, 3)."""
+    return float(math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))))
+
+
+# --- the description package (Engineer A's API) ------------------------------------------------
+@dataclass(frozen=True)
+class Description:
+    """What the sim needs from ``mmr_description``: URDF paths and frame/joint names."""
+
+    robot_urdf: Path
+    object_urdf: Path
+    actuated_joints: tuple[str, ...]
+    grasp_frame: str
+    base_link: str
+
+    @classmethod
+    def load(cls, params: str) -> Description:
+        """The description of parameter set ``params`` ('thesis_sim' or 'mob_ets')."""
+        import mmr_description as d
+
+        if params not in d.PARAMETER_SETS:
+            raise ValueError(
+                f'params: unknown parameter set {params!r}; known: {tuple(d.PARAMETER_SETS)}'
+            )
+        return cls(
+            robot_urdf=Path(d.urdf_file('robot', params)),
+            object_urdf=Path(d.urdf_file('object', params)),
+            actuated_joints=tuple(d.ACTUATED_JOINTS),
+            grasp_frame=d.GRASP_FRAME,
+            base_link=d.BASE_LINK,
+        )
+
+
+# --- results -----------------------------------------------------------------------------------
+@dataclass
+class RobotState:
+    """Measured state of one robot after a control period."""
+
+    q: np.ndarray  #: (n,) actuated joint positions [rad], ACTUATED_JOINTS order
+    dq: np.ndarray  #: (n,) joint velocities [rad/s]
+    tau: np.ndarray  #: (n,) torques applied over the last period [N.m]
+    base_position: np.ndarray  #: (3,) platform frame origin in world [m]
+    base_orientation: np.ndarray  #: (4,) quaternion x y z w of the platform frame
+    base_twist: np.ndarray  #: (6,) platform body twist [m/s; rad/s] in the platform frame
+    grasp_position: np.ndarray  #: (3,) grasp frame origin in world [m]
+    grasp_orientation: np.ndarray  #: (4,) quaternion of the grasp frame
+    ee_wrench: np.ndarray  #: (6,) wrench the EE exerts on the object, in {T_ic} [N; N.m]
+
+
+@dataclass
+class WorldState:
+    """Measured state of the whole world after a control period."""
+
+    step: int  #: control periods simulated [-]
+    time: float  #: sim time [s]
+    robots: list[RobotState]
+    object_position: np.ndarray | None  #: (3,) object frame origin in world [m]
+    object_orientation: np.ndarray | None  #: (4,) quaternion of {O}
+    object_twist: np.ndarray | None  #: (6,) object body twist in {O} [m/s; rad/s]
+    grasp_error: float  #: max distance grasp frame -- attachment point, now [m]
+    grasp_error_max: float  #: same, max since start [m]
+    grasp_angle_error: float  #: max rotation angle grasp frame -- attachment, now [rad]
+
+
+@dataclass
+class _Robot:
+    name: str
+    body: int
+    joints: list[int]  # pybullet joint indices of the actuated joints
+    grasp_link: int
+    limits: np.ndarray  # (n,) [N.m]
+    tau: np.ndarray  # (n,) held torque command [N.m]
+    constraint: int | None = None
+    T_com_grasp: np.ndarray | None = None  # grasp frame in the grasp link's inertial frame
+    T_o_attach: np.ndarray | None = None  # attachment frame in the object frame {O}
+    clamped: int = 0
+    rejected: int = 0
+    missed: int = 0
+
+
+class SimWorld:
+    """N mobile manipulators, one object, rigid grasps; torque control of every actuated joint.
+
+    Parameters
+    ----------
+    config : WorldConfig
+        The world (see :meth:`WorldConfig.from_dict` and docs/sim.md).
+    gui : bool
+        Open the PyBullet GUI instead of DIRECT.
+    description : Description, optional
+        Override of the URDFs and names (default: ``Description.load(config.params)``).
+    """
+
+    def __init__(
+        self, config: WorldConfig, gui: bool = False, description: Description | None = None
+    ) -> None:
+        self.config = config
+        self.desc = description or Description.load(config.params)
+        self._c = bullet_client.BulletClient(connection_mode=pb.GUI if gui else pb.DIRECT)
+        c = self._c
+        try:
+            c.setAdditionalSearchPath(pybullet_data.getDataPath())
+            c.setGravity(0.0, 0.0, config.gravity)
+            c.setPhysicsEngineParameter(
+                fixedTimeStep=config.physics_dt,
+                numSubSteps=0,
+                numSolverIterations=config.solver_iterations,
+                deterministicOverlappingPairs=1,
+            )
+            self._ground = c.loadURDF('plane.urdf')
+            c.changeDynamics(
+                self._ground,
+                -1,
+                lateralFriction=config.friction.ground,
+                rollingFriction=0.0,
+                spinningFriction=0.0,
+            )
+            self._model = None
+            self._base_inertial_inv: dict[int, np.ndarray] = {}
+            self._massless_robot = _links_without_inertial(self.desc.robot_urdf)
+            self._massless_object = _links_without_inertial(self.desc.object_urdf)
+            self._object = None
+            if config.object_pose is not None:
+                self._object = c.loadURDF(
+                    str(self.desc.object_urdf), flags=pb.URDF_USE_INERTIA_FROM_FILE
+                )
+                self._prepare_body(self._object, 'object', self._massless_object, is_object=True)
+                p, q = config.object_pose[:3], rpy_to_quat(config.object_pose[3:])
+                self._set_link_frame_pose(self._object, _homog(p, q))
+            self.robots: list[_Robot] = [self._add_robot(rc) for rc in config.robots]
+            self._known_names = set(self.desc.actuated_joints)
+            self._index = {n: k for k, n in enumerate(self.desc.actuated_joints)}
+            if self._object is not None:
+                for r in self.robots:
+                    if r.constraint is None:
+                        continue
+                    for link in range(-1, c.getNumJoints(r.body)):
+                        c.setCollisionFilterPair(r.body, self._object, link, -1, 0)
+            self._dist = self._resolve_disturbances()
+            self.step_count = 0
+            self.grasp_error_max = 0.0
+            self._sub = config.substeps
+            # T_com_link of the object base: object frame {O} from the base inertial frame.
+            self._state: WorldState | None = None
+        except BaseException:
+            self.close()
+            raise
+
+    # --- construction --------------------------------------------------------------------------
+    def _prepare_body(self, body: int, name: str, massless: set[str], is_object: bool) -> None:
+        c = self._c
+        truth = self.config.truth
+        links = [(-1, _base_name(c, body))] + [
+            (j, c.getJointInfo(body, j)[12].decode()) for j in range(c.getNumJoints(body))
+        ]
+        for link, lname in links:
+            keys = ['object'] if is_object else [f'{name}/{lname}', lname]
+            kw = {'linearDamping': 0.0, 'angularDamping': 0.0, 'jointDamping': 0.0}
+            if link >= 0:
+                kw.pop('linearDamping')
+                kw.pop('angularDamping')
+            info = c.getDynamicsInfo(body, link)
+            mass, inertia = info[0], np.array(info[2])
+            if lname in massless:
+                mass, inertia = _MASSLESS, np.zeros(3)
+            ms = _lookup(truth.mass_scale, keys)
+            iscale = _lookup(truth.inertia_scale, keys)
+            kw['mass'] = mass * (ms if ms is not None else 1.0)
+            kw['localInertiaDiagonal'] = list(inertia * (iscale if iscale is not None else 1.0))
+            c.changeDynamics(body, link, **kw)
+
+    def _add_robot(self, rc: RobotConfig) -> _Robot:
+        c = self._c
+        body = c.loadURDF(str(self.desc.robot_urdf), flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        self._prepare_body(body, rc.name, self._massless_robot, is_object=False)
+        joint_by_name = {}
+        link_by_name = {_base_name(c, body): -1}
+        for j in range(c.getNumJoints(body)):
+            info = c.getJointInfo(body, j)
+            joint_by_name[info[1].decode()] = j
+            link_by_name[info[12].decode()] = j
+        missing = [n for n in self.desc.actuated_joints if n not in joint_by_name]
+        if missing:
+            raise ValueError(f'robot URDF {self.desc.robot_urdf} lacks actuated joints {missing}')
+        if self.desc.grasp_frame not in link_by_name:
+            raise ValueError(f'robot URDF lacks the grasp frame link {self.desc.grasp_frame!r}')
+        joints = [joint_by_name[n] for n in self.desc.actuated_joints]
+        grasp_link = link_by_name[self.desc.grasp_frame]
+        limits = []
+        for n, j in zip(self.desc.actuated_joints, joints, strict=True):
+            lim = self.config.torque_limits.get(n)
+            if lim is None:
+                lim = c.getJointInfo(body, j)[10]
+                if not lim > 0.0:
+                    raise ValueError(
+                        f'torque_limits.{n}: the URDF gives no effort limit; set one [N.m]'
+                    )
+            limits.append(lim)
+        # Friction: driven wheels grip (no side slip), everything else on the robot slides.
+        fr = self.config.friction
+        wheel_links = {
+            j
+            for n, j in zip(self.desc.actuated_joints, joints, strict=True)
+            if n.startswith('wheel')
+        }
+        for link in range(-1, c.getNumJoints(body)):
+            if link in wheel_links:
+                c.changeDynamics(
+                    body,
+                    link,
+                    lateralFriction=fr.wheel_lateral,
+                    rollingFriction=fr.wheel_rolling,
+                    spinningFriction=fr.wheel_spinning,
+                )
+            else:
+                c.changeDynamics(
+                    body,
+                    link,
+                    lateralFriction=fr.caster,
+                    rollingFriction=0.0,
+                    spinningFriction=0.0,
+                )
+        # Motors off (torque control), joint friction as a velocity motor with target 0.
+        n_all = c.getNumJoints(body)
+        movable = [j for j in range(n_all) if c.getJointInfo(body, j)[2] != pb.JOINT_FIXED]
+        friction = []
+        jname = {j: c.getJointInfo(body, j)[1].decode() for j in movable}
+        for j in movable:
+            f = _lookup(self.config.truth.joint_friction, [f'{rc.name}/{jname[j]}', jname[j]])
+            friction.append(f if f is not None else 0.0)
+        c.setJointMotorControlArray(
+            body,
+            movable,
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(movable),
+            forces=friction,
+        )
+        robot = _Robot(rc.name, body, joints, grasp_link, np.array(limits), np.zeros(len(joints)))
+        # Placement.
+        n_arm = sum(1 for n in self.desc.actuated_joints if not n.startswith('wheel'))
+        arm_joints = [
+            j
+            for n, j in zip(self.desc.actuated_joints, joints, strict=True)
+            if not n.startswith('wheel')
+        ]
+        T_wo = None
+        if self._object is not None:
+            p, q = self.config.object_pose[:3], rpy_to_quat(self.config.object_pose[3:])
+            T_wo = _homog(p, q)
+        if rc.grasp is not None:
+            T_og = _homog(rc.grasp[:3], rpy_to_quat(rc.grasp[3:]))
+            base, q_arm = self._solve_grasp(T_wo @ T_og, rc)
+        else:
+            base, q_arm = rc.base, rc.q_arm
+        if len(q_arm) != n_arm:
+            raise ValueError(
+                f'robots[{rc.name}].q_arm: expected {n_arm} arm angles, got {len(q_arm)}'
+            )
+        x, y, phi = base
+        self._set_link_frame_pose(body, _homog((x, y, 0.0), rpy_to_quat((0.0, 0.0, phi))))
+        for j, qa in zip(arm_joints, q_arm, strict=True):
+            c.resetJointState(body, j, qa, 0.0)
+        if T_wo is not None:
+            T_wg = self._link_frame(body, grasp_link)
+            if rc.grasp is not None:
+                err = np.linalg.norm(T_wg[:3, 3] - (T_wo @ T_og)[:3, 3])
+                ang = rotation_angle(T_wg[:3, :3].T @ (T_wo @ T_og)[:3, :3])
+                if err > 1e-3 or ang > 1e-3:
+                    raise ValueError(
+                        f'robots[{rc.name}].grasp: not reachable (residual {err:.2e} m, '
+                        f'{ang:.2e} rad)'
+                    )
+            self._attach(robot, T_wg, T_wo)
+        return robot
+
+    def _solve_grasp(self, T_wg: np.ndarray, rc: RobotConfig) -> tuple[tuple, tuple]:
+        """Base pose and arm angles placing the grasp frame at ``T_wg`` (A's MMRModel)."""
+        import pinocchio as pin
+
+        from mmr_control.model import MMRModel
+
+        if self._model is None:
+            self._model = MMRModel.from_parameter_set(self.config.params)
+        guess = rc.q_arm_guess if rc.q_arm_guess is not None else DEFAULT_Q_ARM_GUESS
+        try:
+            base, q_arm = self._model.solve_grasp_configuration(pin.SE3(T_wg), np.array(guess))
+        except ValueError as e:
+            raise ValueError(f'robots[{rc.name}].grasp: {e}') from e
+        return tuple(float(v) for v in base), tuple(float(v) for v in q_arm)
+
+    def _attach(self, robot: _Robot, T_wg: np.ndarray, T_wo: np.ndarray) -> None:
+        """Weld the grasp frame to the object where it is now (JOINT_FIXED, pivot at grasp)."""
+        c = self._c
+        T_w_gcom = self._com_frame(robot.body, robot.grasp_link)
+        T_w_ocom = self._com_frame(self._object, -1)
+        robot.T_com_grasp = _inv(T_w_gcom) @ T_wg
+        T_ocom_attach = _inv(T_w_ocom) @ T_wg
+        robot.T_o_attach = _inv(T_wo) @ T_wg
+        pp, pq = _pq(robot.T_com_grasp)
+        cp, cq = _pq(T_ocom_attach)
+        cid = c.createConstraint(
+            robot.body,
+            robot.grasp_link,
+            self._object,
+            -1,
+            pb.JOINT_FIXED,
+            [0.0, 0.0, 0.0],
+            parentFramePosition=pp.tolist(),
+            childFramePosition=cp.tolist(),
+            parentFrameOrientation=pq.tolist(),
+            childFrameOrientation=cq.tolist(),
+        )
+        c.changeConstraint(cid, maxForce=self.config.grasp_max_force)
+        robot.constraint = cid
+
+    def _resolve_disturbances(self) -> list[tuple]:
+        out = []
+        for d in self.config.disturbances:
+            if d.target == 'object':
+                body, link = self._object, -1
+            else:
+                rname, lname = d.target.split('/')
+                r = next(r for r in self.robots if r.name == rname)
+                link = _link_index(self._c, r.body, lname)
+                if link is None:
+                    raise ValueError(f'disturbances: {d.target!r}: robot has no link {lname!r}')
+                body = r.body
+            out.append((d, body, link))
+        return out
+
+    # --- frames --------------------------------------------------------------------------------
+    def _com_frame(self, body: int, link: int) -> np.ndarray:
+        c = self._c
+        if link == -1:
+            p, q = c.getBasePositionAndOrientation(body)
+        else:
+            s = c.getLinkState(body, link)
+            p, q = s[0], s[1]
+        return _homog(p, q)
+
+    def _link_frame(self, body: int, link: int) -> np.ndarray:
+        c = self._c
+        if link == -1:
+            p, q = c.getBasePositionAndOrientation(body)
+            inv = self._base_inertial_inv.get(body)
+            if inv is None:
+                info = c.getDynamicsInfo(body, -1)
+                inv = self._base_inertial_inv[body] = _inv(_homog(info[3], info[4]))
+            return _homog(p, q) @ inv
+        s = c.getLinkState(body, link)
+        return _homog(s[4], s[5])
+
+    def _set_link_frame_pose(self, body: int, T_wl: np.ndarray) -> None:
+        info = self._c.getDynamicsInfo(body, -1)
+        p, q = _pq(T_wl @ _homog(info[3], info[4]))
+        self._c.resetBasePositionAndOrientation(body, p.tolist(), q.tolist())
+
+    def _base_twist(self, body: int, T_wl: np.ndarray) -> np.ndarray:
+        c = self._c
+        v_com, w = (np.array(a) for a in c.getBaseVelocity(body))
+        p_com = np.array(c.getBasePositionAndOrientation(body)[0])
+        r = T_wl[:3, 3] - p_com
+        v = v_com + np.array(
+            [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]]
+        )
+        R = T_wl[:3, :3]
+        return np.concatenate([R.T @ v, R.T @ w])
+
+    # --- commands ------------------------------------------------------------------------------
+    @property
+    def robot_names(self) -> list[str]:
+        """Robot names in world order."""
+        return [r.name for r in self.robots]
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Actuated joint names in state order."""
+        return self.desc.actuated_joints
+
+    def set_command(self, i: int, names: Sequence[str], efforts: Sequence[float]) -> str:
+        """Hold a torque command for robot ``i`` until the next one.
+
+        Returns ``'ok'``, ``'clamped'`` (some torque over its limit, clamped, counted) or
+        ``'rejected: <reason>'`` (not applied; zero torque is held instead; counted).
+        """
+        r = self.robots[i]
+        reason = self._validate(names, efforts)
+        if reason is not None:
+            r.rejected += 1
+            r.tau[:] = 0.0
+            return f'rejected: {reason}'
+        tau = np.zeros(len(r.joints))
+        for n, e in zip(names, efforts, strict=True):
+            tau[self._index[n]] = e
+        over = np.abs(tau) > r.limits
+        r.tau[:] = np.clip(tau, -r.limits, r.limits)
+        if over.any():
+            r.clamped += 1
+            return 'clamped'
+        return 'ok'
+
+    def _validate(self, names: Sequence[str], efforts: Sequence[float]) -> str | None:
+        n = len(self.desc.actuated_joints)
+        if len(names) != len(efforts):
+            return f'{len(names)} names but {len(efforts)} efforts'
+        if len(names) != n:
+            return f'{len(names)} joints, expected all {n} actuated joints'
+        unknown = [x for x in names if x not in self._known_names]
+        if unknown:
+            return f'unknown joint names {unknown}'
+        if len(set(names)) != n:
+            return 'duplicate joint names'
+        e = np.asarray(efforts, dtype=float)
+        if not np.all(np.isfinite(e)):
+            return 'non-finite effort'
+        return None
+
+    def miss(self, i: int) -> None:
+        """Robot ``i`` sent no command for this period: count it and hold zero torque."""
+        self.robots[i].missed += 1
+        self.robots[i].tau[:] = 0.0
+
+    def counters(self) -> dict[str, list[int]]:
+        """Per-robot ``missed``, ``clamped``, ``rejected`` command counts [-]."""
+        return {
+            'missed': [r.missed for r in self.robots],
+            'clamped': [r.clamped for r in self.robots],
+            'rejected': [r.rejected for r in self.robots],
+        }
+
+    # --- stepping ------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Sim time [s]."""
+        return self.step_count * self.config.control_period
+
+    def step(self) -> WorldState:
+        """Advance one control period (``substeps`` physics steps) holding the torques."""
+        c = self._c
+        dt = self.config.physics_dt
+        t0 = self.time
+        taus = {r.body: r.tau.tolist() for r in self.robots}
+        for k in range(self._sub):
+            for r in self.robots:
+                c.setJointMotorControlArray(
+                    r.body, r.joints, pb.TORQUE_CONTROL, forces=taus[r.body]
+                )
+            if self._dist:
+                self._apply_disturbances(t0 + k * dt)
+            c.stepSimulation()
+        self.step_count += 1
+        self._state = None
+        return self.state()
+
+    def step_physics_only(self, n: int) -> None:
+        """``n`` bare ``stepSimulation`` calls (no torques, no measurements): the speed limit."""
+        for _ in range(n):
+            self._c.stepSimulation()
+
+    def _apply_disturbances(self, t: float) -> None:
+        c = self._c
+        for d, body, link in self._dist:
+            if not (d.start <= t < d.start + d.duration):
+                continue
+            T = self._link_frame(body, link)
+            f, tq = np.array(d.wrench[:3]), np.array(d.wrench[3:])
+            if d.frame == 'body':
+                f, tq = T[:3, :3] @ f, T[:3, :3] @ tq
+            c.applyExternalForce(body, link, f.tolist(), T[:3, 3].tolist(), pb.WORLD_FRAME)
+            c.applyExternalTorque(body, link, tq.tolist(), pb.WORLD_FRAME)
+
+    # --- measurements --------------------------------------------------------------------------
+    def state(self) -> WorldState:
+        """The measured state after the last step (cached until the next step)."""
+        if self._state is not None:
+            return self._state
+        c = self._c
+        robots = []
+        if self._object is not None:
+            T_wo = self._link_frame(self._object, -1)
+            op, oq = _pq(T_wo)
+            otw = self._base_twist(self._object, T_wo)
+        else:
+            T_wo, op, oq, otw = None, None, None, None
+        gerr, aerr = 0.0, 0.0
+        for r in self.robots:
+            js = c.getJointStates(r.body, r.joints)
+            q = np.array([s[0] for s in js])
+            dq = np.array([s[1] for s in js])
+            T_wb = self._link_frame(r.body, -1)
+            bp, bq = _pq(T_wb)
+            btw = self._base_twist(r.body, T_wb)
+            T_wg = self._link_frame(r.body, r.grasp_link)
+            gp, gq = _pq(T_wg)
+            wrench = np.zeros(6)
+            if r.constraint is not None:
+                wrench = self._grasp_wrench(r)
+                T_wa = T_wo @ r.T_o_attach
+                gerr = max(gerr, float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3])))
+                aerr = max(aerr, rotation_angle(T_wg[:3, :3].T @ T_wa[:3, :3]))
+            robots.append(RobotState(q, dq, r.tau.copy(), bp, bq, btw, gp, gq, wrench))
+        self.grasp_error_max = max(self.grasp_error_max, gerr)
+        self._state = WorldState(
+            self.step_count, self.time, robots, op, oq, otw, gerr, self.grasp_error_max, aerr
+        )
+        return self._state
+
+    def _grasp_wrench(self, r: _Robot) -> np.ndarray:
+        """^{T_ic}F: wrench EE -> object in the grasp frame, about the grasp origin.
+
+        ``getConstraintState`` of a multibody JOINT_FIXED constraint returns the constraint
+        impulses of the last physics step over the step, as the wrench ON THE PARENT (the
+        end-effector) about the pivot: the force [N] expressed in the world frame, the torque
+        [N.m] expressed in the constraint frame of the parent (here the grasp frame, since the
+        parent frame of the constraint is the grasp frame). The wrench the EE exerts on the
+        object is its negative. Verified in test_world.py against the object's equilibrium.
+        """
+        raw = np.array(self._c.getConstraintState(r.constraint))
+        R_wg = self._link_frame(r.body, r.grasp_link)[:3, :3]
+        return np.concatenate([-(R_wg.T @ raw[:3]), -raw[3:]])
+
+    # --- lifetime ------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Disconnect PyBullet (idempotent)."""
+        c = getattr(self, '_c', None)
+        if c is not None:
+            try:
+                c.disconnect()
+            except pb.error:
+                pass
+            self._c = None
+
+    def __enter__(self) -> SimWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+    @property
+    def client(self) -> bullet_client.BulletClient:
+        """The PyBullet client (for tests and the GUI)."""
+        return self._c
+
+    @property
+    def object_body(self) -> int | None:
+        """PyBullet body id of the object (None without an object)."""
+        return self._object
+
+
+def _base_name(c: bullet_client.BulletClient, body: int) -> str:
+    return c.getBodyInfo(body)[0].decode()
+
+
+def _link_index(c: bullet_client.BulletClient, body: int, name: str) -> int | None:
+    if _base_name(c, body) == name:
+        return -1
+    for j in range(c.getNumJoints(body)):
+        if c.getJointInfo(body, j)[12].decode() == name:
+            return j
+    return None
+
+
+def _lookup(m: dict, keys: list[str]) -> float | None:
+    for k in keys:
+        if k in m:
+            return m[k]
+    return None
+
+
+def _links_without_inertial(urdf: Path) -> set[str]:
+    """Names of URDF links with no <inertial> (PyBullet would give them 1 kg and unit inertia)."""
+    root = ET.parse(urdf).getroot()
+    return {ln.get('name') for ln in root.iter('link') if ln.find('inertial') is None}
