@@ -24,7 +24,10 @@ setup(
     description='Lab hardware: XBee base link, Dynamixel MX-64T bus, hw node, device emulators.',
     license='Apache-2.0',
     entry_points={
-        # An executable appears here when its node works (no placeholders).
-        'console_scripts': [],
+        'console_scripts': [
+            'hw = mmr_hw.hw_node:main',
+            'base_board_emulator = mmr_hw.emulators.base_board:main',
+            'dynamixel_emulator = mmr_hw.emulators.mx64_bus:main',
+        ],
     },
 )

@@ -1,2 +1,16 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Lab hardware: XBee base link, Dynamixel MX-64T bus, hw node, device emulators."""
+"""mmr_hw: the lab robots' hardware: XBee base link, Dynamixel MX-64T bus, the hw node and the
+device emulators the tests use. Layers (CONVENTIONS §10): transport (``transport``), protocols
+(``crc``, ``payload``, ``xbee``, ``dxl_protocol``, ``mx64``), devices (``base_link``,
+``dynamixel_bus``), pure cores (``wheel_core``, ``budget``), node (``hw_node``).
+"""
+
+#: Actuated joints in topic order (docs/topics.md); mmr_description exports the same tuple.
+DEFAULT_JOINTS = (
+    'wheel_right_joint',
+    'wheel_left_joint',
+    'joint_1',
+    'joint_2',
+    'joint_3',
+    'joint_4',
+)

@@ -1,0 +1,286 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The hw node as a separate process against the emulated base board and MX-64T bus on ptys.
+
+One node run for the module (the machine has 2 cores); the tests run in file order: motion,
+bytes on the wire, link budget, garbage, watchdog, servo overload (which latches a fault).
+"""
+
+import math
+import os
+import random
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from mmr_control.qos import COMMAND, STATE, STATUS
+from mmr_hw import mx64, xbee
+from mmr_hw.budget import budget
+from mmr_hw.emulators.base_board import GEAR, BaseRadio
+from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.pty_device import PtyDevice
+from mmr_msgs.msg import JointEffortCommand
+
+ADDR = 0x0013A20040000001
+IDS = [1, 2, 3, 4]
+DIRS = [1, -1, 1, 1]
+R, D = 0.1, 0.5  # wheel radius, separation [m] given to the node
+JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
+BASE_RATE = 20.0
+TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]  # [N.m] command used for the motion tests
+
+
+class Probe(Node):
+    def __init__(self, context) -> None:
+        super().__init__('hw_probe', context=context)
+        self.js: list[JointState] = []
+        self.odom: list[Odometry] = []
+        self.diag: list[DiagnosticArray] = []
+        self.create_subscription(JointState, '/mmr1/joint_states', self.js.append, STATE)
+        self.create_subscription(Odometry, '/mmr1/odom', self.odom.append, STATE)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, STATUS)
+        self.pub = self.create_publisher(JointEffortCommand, '/mmr1/effort_command', COMMAND)
+        self.ex = SingleThreadedExecutor(context=context)
+        self.ex.add_node(self)
+
+    def run(self, seconds: float, effort=None) -> None:
+        """Spin for ``seconds``, publishing ``effort`` at 50 Hz when given."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if effort is not None:
+                m = JointEffortCommand()
+                m.name = JOINTS
+                m.effort = [float(e) for e in effort]
+                self.pub.publish(m)
+            self.ex.spin_once(timeout_sec=0.02)
+
+    def wait_for(self, pred, timeout: float, effort=None) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if pred():
+                return True
+            self.run(0.05, effort)
+        return pred()
+
+
+def diag(arr: DiagnosticArray, name: str) -> DiagnosticStatus:
+    return next(s for s in arr.status if s.name == name)
+
+
+def value(status: DiagnosticStatus, key: str) -> str:
+    return next(kv.value for kv in status.values if kv.key == key)
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
+    base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
+    domain = random.Random(os.getpid() ^ 0x5A5A).randint(1, 100)
+    if str(domain) == os.environ.get('ROS_DOMAIN_ID'):
+        domain = domain % 100 + 1
+    env = dict(
+        os.environ,
+        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+        ROS_DOMAIN_ID=str(domain),
+        PYTHONUNBUFFERED='1',
+    )
+    log = tmp_path_factory.mktemp('hw') / 'hw.log'
+    cmd = [
+        sys.executable,
+        '-m',
+        'mmr_hw.hw_node',
+        '--ros-args',
+        '-p',
+        f'dynamixel_port:={dxl_dev.port}',
+        '-p',
+        f'base_port:={base_dev.port}',
+        '-p',
+        f"base_address:='{ADDR:#x}'",
+        '-p',
+        'xbee_api_mode:=2',
+        '-p',
+        f'servo_ids:={IDS}',
+        '-p',
+        f'servo_directions:={DIRS}',
+        '-p',
+        f'wheel_radius:={R}',
+        '-p',
+        f'wheel_separation:={D}',
+        '-p',
+        f'base_rate:={BASE_RATE}',
+        '-p',
+        'control_rate:=100.0',
+        '-p',
+        'diagnostics_rate:=2.0',
+        '-p',
+        'watchdog_timeout:=0.1',
+    ]
+    fh = open(log, 'w')  # noqa: SIM115 (closed in teardown)
+    proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    probe = Probe(ctx)
+    ok = probe.wait_for(lambda: len(probe.js) > 5, 30.0)
+    assert ok, f'no joint_states from the hw node; log:\n{log.read_text()}'
+    yield {
+        'radio': radio,
+        'bus': bus,
+        'base': base_dev,
+        'dxl': dxl_dev,
+        'proc': proc,
+        'probe': probe,
+        'log': log,
+    }
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    fh.close()
+    probe.destroy_node()
+    rclpy.shutdown(context=ctx)
+    base_dev.close()
+    dxl_dev.close()
+
+
+def test_joint_states_and_odom_follow_the_emulated_motion(rig):
+    probe, bus, radio = rig['probe'], rig['bus'], rig['radio']
+    probe.run(1.5, TAU)
+    js = probe.js[-1]
+    assert list(js.name) == JOINTS  # docs/topics.md order
+    # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi, mx64 docstring)
+    servo_q = bus.positions()
+    expect = np.array(DIRS) * (servo_q - math.pi)
+    np.testing.assert_allclose(js.position[2:], expect, atol=0.05)  # 10 ms of motion + 1 tick
+    # Positive torque moves every driven joint positive, whatever its servo direction.
+    assert js.position[2] > 0.05 and js.position[3] > 0.05
+    assert servo_q[1] < math.pi  # joint_2 is reversed: its servo turned CW
+    assert js.velocity[2] > 0.0 and js.velocity[3] > 0.0
+    # Measured effort: k_t * Current(68); the emulator's current loop is ideal, so ~ the command
+    # (Goal Torque quantised to 4.5 mA * 1.4634 N.m/A = 6.6 mN.m).
+    np.testing.assert_allclose(js.effort[2:4], TAU[2:4], atol=0.01)
+    # Wheels forward: odometry x grows, y stays ~0, twist v ~ r * wheel speed of the emulator.
+    board = radio.boards[ADDR]
+    od = probe.odom[-1]
+    assert od.header.frame_id == 'world' and od.child_frame_id == 'mmr1/base_link'
+    assert od.pose.pose.position.x > 0.01
+    assert abs(od.pose.pose.position.y) < 0.01
+    wheel_speed = board.right.omega_m / GEAR  # [rad/s], emulator truth
+    assert wheel_speed > 0.1
+    # Filtered (30 rad/s bandwidth) while accelerating: within 30 % of r * w.
+    assert od.twist.twist.linear.x == pytest.approx(R * wheel_speed, rel=0.3)
+    assert js.velocity[0] == pytest.approx(wheel_speed, rel=0.3)
+    # Wheel position from counts: 400 counts/motor rev * 30 (emulator constants); the last
+    # telemetry is at most two base periods (2 / 20 Hz) old.
+    lag = 2.0 / BASE_RATE * wheel_speed
+    assert board.right.theta_m / GEAR - lag - 0.01 <= js.position[0] <= board.right.theta_m / GEAR
+
+
+def test_goal_torques_on_the_wire(rig):
+    """Parse the Dynamixel pty tap here, without the SDK or the emulator's parser."""
+    rig['probe'].run(0.3, TAU)
+    rx, _ = rig['dxl'].taps()
+    pkts, i = [], 0
+    while True:
+        i = rx.find(b'\xff\xff\xfe', i)
+        if i < 0 or i + 4 > len(rx):
+            break
+        n = rx[i + 3]
+        pkt = rx[i : i + 4 + n]
+        if len(pkt) == 4 + n and pkt[4] == 0x83:  # SYNC_WRITE
+            pkts.append(pkt)
+        i += 1
+    assert pkts, 'no SYNC_WRITE on the wire'
+    pkt = pkts[-1]
+    # checksum = ~(id + len + inst + params) & 0xFF (protocol 1.0 e-manual)
+    assert pkt[-1] == (~sum(pkt[2:-1]) & 0xFF)
+    assert pkt[5] == 71 and pkt[6] == 2  # Goal Torque, 2 bytes
+    items = {pkt[7 + 3 * k]: pkt[8 + 3 * k] | (pkt[9 + 3 * k] << 8) for k in range(4)}
+    # 0.3 N.m / 1.4634 N.m/A / 4.5 mA = 45.6 -> 46 units; joint_2 reversed -> CW bit 10 set.
+    assert items == {1: 46, 2: 46 | 0x400, 3: 0, 4: 0}
+    # Bulk read of the state block 36..69 for every id: 0x92, 0x00, then (34, id, 36) triplets.
+    j = rx.rfind(b'\xff\xff\xfe\x0f\x92\x00')
+    assert j >= 0
+    assert rx[j + 6 : j + 18] == bytes([34, 1, 36, 34, 2, 36, 34, 3, 36, 34, 4, 36])
+
+
+def test_base_link_bytes_within_budget(rig):
+    probe, dev = rig['probe'], rig['base']
+    rx0, tx0 = (len(b) for b in dev.taps())
+    t0 = time.monotonic()
+    probe.run(2.0, TAU)
+    rx1, tx1 = (len(b) for b in dev.taps())
+    span = time.monotonic() - t0
+    b = budget(1, BASE_RATE)  # docs/hw_protocol.md table, 1 robot at 20 Hz
+    host_to_radio = (rx1 - rx0) / span
+    radio_to_host = (tx1 - tx0) / span
+    # Escaping only adds bytes, and timers jitter: measured ≤ the worst case, ≥ 0.8 of nominal.
+    assert 0.8 * b.serial_tx_Bps <= host_to_radio <= b.serial_share_escaped_worst * 11520
+    assert 0.8 * b.serial_rx_Bps <= radio_to_host <= b.serial_share_escaped_worst * 11520
+
+
+def test_garbage_frames_are_counted_and_dropped(rig):
+    probe, radio, proc = rig['probe'], rig['radio'], rig['proc']
+    n_diag = len(probe.diag)
+    probe.wait_for(lambda: len(probe.diag) > n_diag, 3.0, TAU)
+    before = int(value(diag(probe.diag[-1], 'mmr1/base_link'), 'frame_errors'))
+    rng = np.random.default_rng(7)
+    radio.inject(rng.integers(0, 256, 2000, dtype=np.uint8).tobytes())  # noise
+    radio.corrupt_next(2)  # XBee checksum broken
+    radio.corrupt_payload_next(2)  # payload CRC broken
+    radio.truncate_next(2)
+    # A well-formed frame of an unknown type (0x95 node identification) and an unknown payload.
+    radio.inject(b'\x7e\x00\x02\x95\x00\x6a')
+    radio.inject(xbee.receive_packet(ADDR, 0x1000, b'\x77\x00\x00', True))
+    n_tel = len(probe.odom)
+    probe.run(2.0, TAU)
+    assert proc.poll() is None, rig['log'].read_text()
+    s = diag(probe.diag[-1], 'mmr1/base_link')
+    after = int(value(s, 'frame_errors'))
+    # 6 damaged frames + the unknown frame + the unknown payload, at least (noise adds more).
+    assert after - before >= 8
+    assert int(value(s, 'unknown_payloads')) >= 1 and int(value(s, 'unknown_type')) >= 1
+    assert int(value(s, 'payload_errors')) >= 2
+    assert len(probe.odom) - n_tel > 20  # telemetry keeps flowing (20 Hz, 2 s, 6 lost)
+
+
+def test_watchdog_stops_motors(rig):
+    probe, radio, bus = rig['probe'], rig['radio'], rig['bus']
+    probe.run(0.5, TAU)
+    board = radio.boards[ADDR]
+    assert board.enabled and board.right.speed_sp > 0.0
+    probe.run(0.6)  # no commands: 0.1 s watchdog
+    assert board.commands[-1].enable is False
+    assert board.right.speed_sp == 0.0 and board.left.speed_sp == 0.0
+    for i in IDS:  # Goal Torque 0 on every servo (written by the sync write)
+        assert bus.servos[i].word(71) & mx64.MAGNITUDE_MAX == 0
+    s = diag(probe.diag[-1], 'mmr1/command')
+    assert int(value(s, 'watchdog_trips')) >= 1
+    # Fresh commands resume.
+    probe.run(0.5, TAU)
+    assert board.commands[-1].enable is True
+
+
+def test_servo_overload_faults_and_disables_the_arm(rig):
+    probe, bus, radio = rig['probe'], rig['bus'], rig['radio']
+    bus.set_error(3, mx64.ERR_OVERLOAD)
+
+    def arm_error():
+        return probe.diag and diag(probe.diag[-1], 'mmr1/arm').level == DiagnosticStatus.ERROR
+
+    assert probe.wait_for(arm_error, 5.0, TAU)
+    s = diag(probe.diag[-1], 'mmr1/arm')
+    assert 'overload' in s.message and value(s, 'servo_3_error') == 'overload'
+    for i in IDS:  # docs/hw.md §Safety: every servo torque off, torque mode off
+        assert bus.servos[i].table[24] == 0 and bus.servos[i].table[70] == 0
+        assert bus.servos[i].word(71) == 0
+    assert radio.boards[ADDR].commands[-1].enable is False
+    assert rig['proc'].poll() is None
