@@ -33,6 +33,9 @@ from mmr_sim.config import RobotConfig, WorldConfig
 
 #: Start of the grasp solver when a robot gives no ``q_arm_guess``: elbow up, wrist down [rad].
 DEFAULT_Q_ARM_GUESS = (0.0, 0.6, -1.4, 0.8)
+#: URDF inertias as written (not from the collision shapes); wheels as true cylinders (by default
+#: PyBullet makes a polygonal convex hull of a URDF cylinder, with a 1 mm margin: a bumpy wheel).
+_URDF_FLAGS = pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_IMPLICIT_CYLINDER
 #: Mass given to URDF links without an <inertial> (Bullet would give them 1 kg) [kg].
 _MASSLESS = 0.0
 
@@ -152,6 +155,7 @@ class _Robot:
     constraint: int | None = None
     T_com_grasp: np.ndarray | None = None  # grasp frame in the grasp link's inertial frame
     T_o_attach: np.ndarray | None = None  # attachment frame in the object frame {O}
+    raw_sum: np.ndarray | None = None  # constraint wrench on the EE, mean over the period
     clamped: int = 0
     rejected: int = 0
     missed: int = 0
@@ -200,9 +204,7 @@ class SimWorld:
             self._massless_object = _links_without_inertial(self.desc.object_urdf)
             self._object = None
             if config.object_pose is not None:
-                self._object = c.loadURDF(
-                    str(self.desc.object_urdf), flags=pb.URDF_USE_INERTIA_FROM_FILE
-                )
+                self._object = c.loadURDF(str(self.desc.object_urdf), flags=_URDF_FLAGS)
                 self._prepare_body(self._object, 'object', self._massless_object, is_object=True)
                 p, q = config.object_pose[:3], rpy_to_quat(config.object_pose[3:])
                 self._set_link_frame_pose(self._object, _homog(p, q))
@@ -250,7 +252,7 @@ class SimWorld:
 
     def _add_robot(self, rc: RobotConfig) -> _Robot:
         c = self._c
-        body = c.loadURDF(str(self.desc.robot_urdf), flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        body = c.loadURDF(str(self.desc.robot_urdf), flags=_URDF_FLAGS)
         self._prepare_body(body, rc.name, self._massless_robot, is_object=False)
         joint_by_name = {}
         link_by_name = {_base_name(c, body): -1}
@@ -519,6 +521,9 @@ class SimWorld:
         dt = self.config.physics_dt
         t0 = self.time
         taus = {r.body: r.tau.tolist() for r in self.robots}
+        grasped = [r for r in self.robots if r.constraint is not None]
+        for r in grasped:
+            r.raw_sum = np.zeros(6)
         for k in range(self._sub):
             for r in self.robots:
                 c.setJointMotorControlArray(
@@ -527,6 +532,10 @@ class SimWorld:
             if self._dist:
                 self._apply_disturbances(t0 + k * dt)
             c.stepSimulation()
+            for r in grasped:
+                r.raw_sum += c.getConstraintState(r.constraint)
+        for r in grasped:
+            r.raw_sum /= self._sub
         self.step_count += 1
         self._state = None
         return self.state()
@@ -592,9 +601,11 @@ class SimWorld:
         end-effector) about the pivot: the force [N] expressed in the world frame, the torque
         [N.m] expressed in the constraint frame of the parent (here the grasp frame, since the
         parent frame of the constraint is the grasp frame). The wrench the EE exerts on the
-        object is its negative. Verified in test_world.py against the object's equilibrium.
+        object is its negative. It is averaged over the physics steps of the control period (a
+        sensor's anti-alias filter: the mean impulse over the period, divided by the period).
+        Verified in test_world.py against the object's statics.
         """
-        raw = np.array(self._c.getConstraintState(r.constraint))
+        raw = r.raw_sum if r.raw_sum is not None else np.zeros(6)
         R_wg = self._link_frame(r.body, r.grasp_link)[:3, :3]
         return np.concatenate([-(R_wg.T @ raw[:3]), -raw[3:]])
 
