@@ -382,6 +382,63 @@ def fill_regressors(
     return Y
 
 
+def _regressor_feature_map() -> np.ndarray:
+    """Constant T (15, 78): vec(Y_B) = f @ T with f = [b (3), dw_r (3), outer(w, w_r) (9)].
+
+    Every entry of Appendix I is linear in the linear term ``b = dv_r + ^Bg + w × v_r``, the
+    angular acceleration ``dw_r`` and the products ``w_i w_r,j``; T is read off
+    :func:`fill_regressors` with unit inputs (so both paths are the same formulas).
+    """
+    T = np.zeros((15, 78))
+    Y = np.zeros((1, 6, 13))
+    for k in range(6):  # b and dw_r, with w = 0
+        acc = np.zeros((1, 6))
+        acc[0, k] = 1.0
+        Y[:] = 0.0
+        fill_regressors(Y, np.zeros((1, 3)), np.zeros((1, 6)), acc)
+        T[k] = Y.reshape(78)
+    for i in range(3):
+        for j in range(3):
+            w = np.zeros((1, 3))
+            w[0, i] = 1.0
+            Vr = np.zeros((1, 6))
+            Vr[0, 3 + j] = 1.0
+            Y[:] = 0.0
+            fill_regressors(Y, w, Vr, np.zeros((1, 6)))
+            T[6 + 3 * i + j] = Y.reshape(78)
+    return T
+
+
+class RegressorBatch:
+    """Fast batched ``Y_B`` for n bodies with preallocated buffers (one matmul per call).
+
+    Same values as :func:`fill_regressors` (tested); used by the VDC hot path.
+    """
+
+    _T = None
+
+    def __init__(self, n: int) -> None:
+        if RegressorBatch._T is None:
+            RegressorBatch._T = _regressor_feature_map()
+        self.n = n
+        self._f = np.zeros((n, 15))
+        self._outer = self._f[:, 6:].reshape(n, 3, 3)
+        self.Y = np.zeros((n, 6, 13))
+        self._Yflat = self.Y.reshape(n, 78)
+
+    def __call__(self, omega: np.ndarray, Vr: np.ndarray, acc: np.ndarray) -> np.ndarray:
+        """``Y`` (n, 6, 13); arguments as in :func:`fill_regressors`. Overwritten next call."""
+        f = self._f
+        ox, oy, oz = omega[:, 0], omega[:, 1], omega[:, 2]
+        f[:, 0] = acc[:, 0] + oy * Vr[:, 2] - oz * Vr[:, 1]
+        f[:, 1] = acc[:, 1] + oz * Vr[:, 0] - ox * Vr[:, 2]
+        f[:, 2] = acc[:, 2] + ox * Vr[:, 1] - oy * Vr[:, 0]
+        f[:, 3:6] = acc[:, 3:]
+        np.multiply(omega[:, :, None], Vr[:, None, 3:], out=self._outer)
+        np.matmul(f, self._T, out=self._Yflat)
+        return self.Y
+
+
 def regressor(
     V: np.ndarray,
     Vr: np.ndarray,

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mmr_control.actuator import actuator_regressor
-from mmr_control.rigid_body import GRAVITY, RigidBodyParams, fill_regressors
+from mmr_control.rigid_body import GRAVITY, RegressorBatch, RigidBodyParams
 from mmr_control.spatial import skew
 
 
@@ -128,23 +128,29 @@ class VDCTree:
         )
         nb = n + 1
         self.nb = nb
+        self.joints: tuple[TreeJoint, ...] = tuple(joints)
         self.UT = np.zeros((n, 6, 6))  # ^pU_k^T, per joint
-        self.V = np.zeros((nb, 6))
-        self.Vr = np.zeros((nb, 6))
-        self.dVr = np.zeros((nb, 6))
-        self.g = np.zeros((nb, 3))  # ^B g = ^B R_I 𝔤 of each body
+        # Forward state per body (12, 3): columns [V; -], [V_r; dV_r], [[g; 0]; -].
+        self._X = np.zeros((nb, 12, 3))
+        self._A = np.zeros((n, 12, 12))  # [[U^T, 0], [L U^T, U^T]], L = -blockdiag(S(s), S(s))
+        self._KK = np.zeros((n, 6, 6))
+        self._KK[:, :3, :3] = K
+        self._KK[:, 3:, 3:] = K
+        self._bias = np.zeros((n, 12, 3))
+        self.V = self._X[:, :6, 0]
+        self.Vr = self._X[:, :6, 1]
+        self.dVr = self._X[:, 6:, 1]
+        self.g = self._X[:, :3, 2]  # ^B g = ^B R_I 𝔤 of each body
         self.acc = np.zeros((nb, 6))  # dVr + [g; 0]
+        self._first = 0 if root_body is not None else 1
+        self._reg = RegressorBatch(nb - self._first)
         self.Y = np.zeros((nb, 6, 13))
         self.F_star = np.zeros((nb, 6))
         self.F = np.zeros((nb, 6))
         self.tau = np.zeros(n)
         self.Ya = np.zeros((n, 4))
-        self._P = np.zeros((nb, 6, 3))  # columns V, Vr, [g; 0]
-        self._ZQ = np.zeros((n, 6, 3))
-        self._c = np.zeros((n, 6))
         self._tmp6 = np.zeros(6)
-        self._tmp63 = np.zeros((6, 3))
-        self._first = 0 if root_body is not None else 1
+        self._tmp123 = np.zeros((12, 3))
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -194,6 +200,27 @@ class VDCTree:
         tree = cls(joints, bodies, root_body)
         tree.pinocchio_joint_ids = np.array(sorted(index, key=index.get))
         return tree
+
+    def reordered(self, names: Sequence[str]) -> 'VDCTree':
+        """The same tree with its joints listed in the order ``names`` (parents first).
+
+        Raises
+        ------
+        ValueError
+            ``names`` is not a permutation of the joint names, or puts a child before its parent.
+        """
+        names = tuple(names)
+        if sorted(names) != sorted(self.names):
+            raise ValueError(f'reordered: {names} is not a permutation of {self.names}')
+        new_index = {self.names.index(nm): i for i, nm in enumerate(names)}
+        joints, bodies = [], []
+        for nm in names:
+            k = self.names.index(nm)
+            j = self.joints[k]
+            parent = -1 if j.parent < 0 else new_index[j.parent]
+            joints.append(TreeJoint(j.name, parent, self._R0[k], self._p0[k], self.axes[k]))
+            bodies.append(self.bodies[k])
+        return VDCTree(joints, bodies, self.root_body)
 
     def true_theta(self) -> np.ndarray:
         """θ (nb, 13) of the root body (row 0, zeros if none) and of every joint's body."""
@@ -269,43 +296,32 @@ class VDCTree:
         gravity : (3,) array
             𝔤 in the inertial frame [m/s²] (default ``[0, 0, 9.81]``).
         """
-        self.update_transforms(q)
+        UT = self.update_transforms(q)
         qd = self._check(qd, 'joint rates qd')
         qd_r = self._check(qd_r, 'required joint rates qd_r')
         qdd_r = self._check(qdd_r, 'required joint accelerations qdd_r')
-        P = self._P
-        P[0, :, 0] = 0.0 if V0 is None else V0
-        P[0, :, 1] = 0.0 if Vr0 is None else Vr0
-        P[0, :3, 2] = gravity if R0 is None else np.asarray(R0).T @ gravity
-        P[0, 3:, 2] = 0.0
-        ZQ = self._ZQ
-        ZQ[:, 3:, 0] = self.axes * qd[:, None]
-        ZQ[:, 3:, 1] = self.axes * qd_r[:, None]
-        UT, pidx, tmp = self.UT, self._pidx, self._tmp63
+        X = self._X
+        X[0, :6, 0] = 0.0 if V0 is None else V0
+        X[0, :6, 1] = 0.0 if Vr0 is None else Vr0
+        X[0, 6:, 1] = 0.0 if dVr0 is None else dVr0
+        X[0, :3, 2] = gravity if R0 is None else np.asarray(R0).T @ gravity
+        A = self._A
+        A[:, :6, :6] = UT
+        A[:, 6:, 6:] = UT
+        # d/dt(U^T) V_r,p = (U^T V_r,p) × (Z q̇) = L U^T V_r,p with L = -blockdiag(S(s), S(s)),
+        # s = a q̇ (the Z q̇_r part drops out: s × a = 0).
+        np.matmul(self._KK, UT, out=A[:, 6:, :6])
+        A[:, 6:, :6] *= -qd[:, None, None]
+        b = self._bias
+        b[:, 3:6, 0] = self.axes * qd[:, None]
+        b[:, 3:6, 1] = self.axes * qd_r[:, None]
+        b[:, 9:12, 1] = self.axes * qdd_r[:, None]
+        pidx, tmp = self._pidx, self._tmp123
         for k in range(self.n):
-            np.matmul(UT[k], P[pidx[k]], out=tmp)
-            np.add(tmp, ZQ[k], out=P[k + 1])
-        V, Vr = self.V, self.Vr
-        V[:] = P[:, :, 0]
-        Vr[:] = P[:, :, 1]
-        self.g[:] = P[:, :3, 2]
-        # c_k = Z q̈_r + V_r,k × (Z q̇_k) = Z q̈_r - [s × v_r; s × w_r], s = a_k q̇_k.
-        s = ZQ[:, 3:, 0]
-        vr = Vr[1:].reshape(self.n, 2, 3)
-        c = self._c.reshape(self.n, 2, 3)
-        sx, sy, sz = s[:, None, 0], s[:, None, 1], s[:, None, 2]
-        c[:, :, 0] = vr[:, :, 1] * sz - vr[:, :, 2] * sy
-        c[:, :, 1] = vr[:, :, 2] * sx - vr[:, :, 0] * sz
-        c[:, :, 2] = vr[:, :, 0] * sy - vr[:, :, 1] * sx
-        self._c[:, 3:] += self.axes * qdd_r[:, None]
-        dVr = self.dVr
-        dVr[0] = 0.0 if dVr0 is None else dVr0
-        t6 = self._tmp6
-        for k in range(self.n):
-            np.matmul(UT[k], dVr[pidx[k]], out=t6)
-            np.add(t6, self._c[k], out=dVr[k + 1])
+            np.matmul(A[k], X[pidx[k]], out=tmp)
+            np.add(tmp, b[k], out=X[k + 1])
         acc = self.acc
-        acc[:] = dVr
+        acc[:] = self.dVr
         acc[:, :3] += self.g
 
     # ------------------------------------------------------------------ dynamics
@@ -315,7 +331,7 @@ class VDCTree:
         Row 0 (the root) is filled only if the tree has a root body.
         """
         f = self._first
-        fill_regressors(self.Y[f:], self.V[f:, 3:], self.Vr[f:], self.acc[f:])
+        self.Y[f:] = self._reg(self.V[f:, 3:], self.Vr[f:], self.acc[f:])
         return self.Y
 
     def backward(self, wrenches: dict[int, np.ndarray] | None = None) -> np.ndarray:
@@ -449,6 +465,7 @@ class MMRVDC:
             )
         self.n = tree.n
         self._perm = np.array([tree.names.index(j) for j in self.joint_order])  # order → tree
+        self._identity = bool(np.all(self._perm == np.arange(tree.n)))
         self.J_v = np.asarray(wheel_map, dtype=float).reshape(6, 2)
         self._wheels = self._perm[:2]
         if any(tree.parent[w] != -1 for w in self._wheels):
@@ -471,7 +488,7 @@ class MMRVDC:
 
         model = mmr.model
         root = model.getJointId('root_joint')
-        tree = VDCTree.from_pinocchio(model, root)
+        tree = VDCTree.from_pinocchio(model, root).reordered(ACTUATED_JOINTS)
         q0 = mmr.configuration(np.zeros(3), np.zeros(len(ACTUATED_JOINTS)))
         S = mmr.velocity_map(q0, 'wheels')
         base = mmr.base_v_indices
@@ -539,14 +556,22 @@ class MMRVDC:
                 f'theta has shape {theta.shape}, expected ({self.n + 1}, 13): platform and '
                 f'{self.joint_order}'
             )
-        th = np.empty_like(theta)
-        th[0] = theta[0]
-        th[perm + 1] = theta[1:]
-        K = None
-        if gains is not None:
-            K = np.empty((self.n + 1, 6))
-            K[0] = gains[0]
-            K[perm + 1] = gains[1:]
+        K, ta, ga = gains, theta_a, gains_a
+        if not self._identity:
+            th = np.empty_like(theta)
+            th[0] = theta[0]
+            th[perm + 1] = theta[1:]
+            theta = th
+            if gains is not None:
+                K = np.empty((self.n + 1, 6))
+                K[0] = gains[0]
+                K[perm + 1] = gains[1:]
+            if theta_a is not None:
+                ta = np.empty((self.n, 4))
+                ta[perm] = theta_a
+            if gains_a is not None:
+                ga = np.empty(self.n)
+                ga[perm] = gains_a
         w = self._wheels
         V0 = self.J_v @ self._qd[w]
         Vr0 = self.J_v @ self._qdr[w]
@@ -554,19 +579,12 @@ class MMRVDC:
         wrenches = None
         if grasp_wrench is not None:
             wrenches = {self._gb: self.U_grasp @ np.asarray(grasp_wrench, dtype=float)}
-        ta = ga = None
-        if theta_a is not None:
-            ta = np.empty((self.n, 4))
-            ta[perm] = theta_a
-        if gains_a is not None:
-            ga = np.empty(self.n)
-            ga[perm] = gains_a
         tau_tree = t.evaluate(
             self._q,
             self._qd,
             self._qdr,
             self._qddr,
-            th,
+            theta,
             K,
             ta,
             ga,

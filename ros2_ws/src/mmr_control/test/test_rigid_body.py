@@ -74,8 +74,7 @@ def test_coriolis_is_skew_symmetric_and_consistent(rng):
 
 
 def test_printed_AI7_AI12_would_be_wrong(rng):
-    # The corrected entries (2,3) and (3,4) differ from the printed ones by w_z(w_r,z - w_r,y)
-    # and w_y(w_r,y - w_r,z)... evaluate the printed formulas and show they break Newton-Euler.
+    # Evaluate (AI-7) and (AI-12) as printed and show they break the Newton-Euler identity.
     body = RigidBodyParams.from_pinocchio_inertia(_random_inertia(rng), 'link')
     V, dV = rng.normal(size=(2, 6))
     Y = regressor(V, V, dV, np.zeros(3))
@@ -133,3 +132,15 @@ def test_bad_bodies():
         RigidBodyParams.from_theta(th, 'obj')
     with pytest.raises(ValueError, match="'obj'.*shape"):
         RigidBodyParams.from_theta(np.zeros(10), 'obj')
+
+
+def test_batch_regressor_equals_reference(rng):
+    from mmr_control.rigid_body import RegressorBatch, fill_regressors
+
+    n = 7
+    omega = rng.normal(size=(n, 3))
+    Vr = rng.normal(size=(n, 6))
+    acc = rng.normal(size=(n, 6))
+    # truth: the entry-by-entry Appendix I formulas (themselves checked against pinocchio above)
+    ref = fill_regressors(np.zeros((n, 6, 13)), omega, Vr, acc)
+    np.testing.assert_allclose(RegressorBatch(n)(omega, Vr, acc), ref, atol=1e-12)
