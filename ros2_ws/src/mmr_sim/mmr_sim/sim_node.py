@@ -220,7 +220,18 @@ class SimNode(Node):
 
     # --- the loop ------------------------------------------------------------------------------
     def run(self) -> None:
-        """Step until shutdown (lockstep or realtime)."""
+        """Step until shutdown (lockstep or realtime).
+
+        A shutdown (SIGINT/SIGTERM) can land inside a take or a publish, which then raise; such
+        errors are the shutdown, not a fault, and end the loop quietly.
+        """
+        try:
+            self._run()
+        except Exception:
+            if self.context.ok():
+                raise
+
+    def _run(self) -> None:
         if self.mode == 'lockstep' and self.startup_timeout > 0.0:
             self._wait_for_publishers()
         state = self.world.state()

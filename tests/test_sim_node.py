@@ -1,0 +1,224 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The sim node as a separate OS process over real DDS (loopback, own domain), in lockstep.
+
+A minimal commander in this process answers each /mmr<i>/joint_states (step k = stamp /
+control_period) with a JointEffortCommand of step k whose torques depend on k only.
+"""
+
+import math
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from mmr_control import qos
+from mmr_msgs.msg import JointEffortCommand, SimStatus
+
+JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
+T = 0.005  # control period [s] (node default)
+
+
+def start_sim(env: dict, *params: str) -> subprocess.Popen:
+    args = [sys.executable, '-m', 'mmr_sim.sim_node', '--ros-args']
+    for p in params:
+        args += ['-p', p]
+    return subprocess.Popen(
+        args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def stop(proc: subprocess.Popen, timeout: float = 10.0) -> tuple[int, str]:
+    """SIGINT, wait; returns (exit code, stderr)."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, err = proc.communicate()
+        pytest.fail(f'sim did not stop within {timeout} s after SIGINT:\n{err}')
+    return proc.returncode, err
+
+
+def efforts(k: int, i: int) -> list[float]:
+    """A torque sequence that depends on the step only (wheels and arm) [N.m]."""
+    return [20.0 * math.sin(0.05 * k + i), 20.0 * math.cos(0.05 * k), 5.0, 30.0, 10.0, 2.0]
+
+
+class Commander:
+    """Answers robot states with commands in its own context and domain (background thread)."""
+
+    def __init__(self, domain_id: int, n: int, answer=None, last_step: int = 10**9) -> None:
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = Node('commander', context=self.ctx)
+        self.answer = answer or (lambda i, k: (JOINTS, efforts(k, i)))
+        self.last_step = last_step
+        self.states: list[dict[int, tuple]] = [{} for _ in range(n)]
+        self.status: SimStatus | None = None
+        self.pubs = [
+            self.node.create_publisher(
+                JointEffortCommand, f'/mmr{i + 1}/effort_command', qos.COMMAND
+            )
+            for i in range(n)
+        ]
+        for i in range(n):
+            self.node.create_subscription(
+                JointState,
+                f'/mmr{i + 1}/joint_states',
+                lambda m, i=i: self._on_state(i, m),
+                qos.STATE,
+            )
+        self.node.create_subscription(SimStatus, '/sim/status', self._on_status, qos.STATUS)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while self.ctx.ok():
+            try:
+                self.ex.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down while spinning
+                return
+
+    def _on_state(self, i: int, m: JointState) -> None:
+        k = round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / T)
+        if k in self.states[i]:
+            return  # a re-published state: already answered
+        self.states[i][k] = (tuple(m.position), tuple(m.velocity), tuple(m.effort))
+        if k > self.last_step:
+            return
+        ans = self.answer(i, k)
+        if ans is None:
+            return
+        names, eff = ans
+        cmd = JointEffortCommand(step=k, name=list(names), effort=list(eff))
+        self.pubs[i].publish(cmd)
+
+    def _on_status(self, m: SimStatus) -> None:
+        self.status = m
+
+    def wait(self, cond, timeout: float) -> bool:
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            if cond():
+                return True
+            time.sleep(0.02)
+        return False
+
+    def close(self) -> None:
+        self.ex.shutdown(timeout_sec=0.5)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+        self.thread.join(timeout=2.0)
+
+
+def _run_sequence(ros_env: dict, domain: int, k_last: int) -> list[dict[int, tuple]]:
+    cmd = Commander(domain, 2, last_step=k_last)
+    proc = start_sim(ros_env, 'command_timeout:=2.0', 'startup_timeout:=20.0')
+    try:
+        ok = cmd.wait(lambda: all(k_last in s for s in cmd.states), 60.0)
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+    assert ok, f'lockstep did not reach step {k_last}:\n{err}'
+    assert rc == 0, err
+    assert cmd.status is not None
+    return [{k: v for k, v in s.items() if k <= k_last} for s in cmd.states]
+
+
+def test_lockstep_same_commands_same_states(ros_env, ros_domain_id):
+    """Two lockstep runs answered with the same command sequence publish identical states.
+
+    Truth: determinism of the lockstep contract (DESIGN.md "Time"): the same inputs per step
+    give bit-identical joint states; every step 0..k_last must be present in both runs.
+    """
+    k_last = 120  # 0.6 s of sim time
+    a = _run_sequence(ros_env, ros_domain_id, k_last)
+    b = _run_sequence(ros_env, ros_domain_id, k_last)
+    for i in range(2):
+        assert sorted(a[i]) == list(range(k_last + 1))
+        assert a[i] == b[i]
+    # The torques moved the robots (so the comparison is not between two resting worlds).
+    assert abs(a[0][k_last][0][0] - a[0][0][0][0]) > 1e-3
+
+
+def test_missed_commands_counted_and_clean_sigint(ros_env, ros_domain_id):
+    """Robot 2 stops answering after step 20: the sim keeps stepping, counts its misses; SIGINT
+    then ends the node with exit code 0 and no traceback."""
+    cmd = Commander(
+        ros_domain_id,
+        2,
+        answer=lambda i, k: None if (i == 1 and k > 20) else (JOINTS, efforts(k, i)),
+    )
+    proc = start_sim(ros_env, 'command_timeout:=0.02', 'startup_timeout:=20.0')
+    try:
+        ok = cmd.wait(lambda: cmd.status is not None and cmd.status.step > 80, 60.0)
+        st = cmd.status
+        t0 = time.monotonic()
+        rc, err = stop(proc)
+        dt = time.monotonic() - t0
+    finally:
+        cmd.close()
+    assert ok, err
+    # Robot 2 missed every step after 20 (each step after 20 up to the status step, within the
+    # one step in flight); robot 1 answered them (it may miss a few at start-up only).
+    assert st.missed_commands[1] >= st.step - 21 - 1
+    assert st.missed_commands[0] <= 21
+    assert rc == 0, err
+    assert dt < 5.0
+    assert 'Traceback' not in err, err
+
+
+def test_bad_commands_rejected_and_counted(ros_env, ros_domain_id):
+    """NaN, wrong length and unknown joint names are rejected and counted in /sim/status."""
+
+    def answer(i: int, k: int):
+        if k % 3 == 0 and i == 0:
+            return JOINTS, [float('nan')] + [0.0] * 5
+        if k % 3 == 1 and i == 0:
+            return JOINTS[:5], [0.0] * 5
+        if k % 3 == 2 and i == 0:
+            return [*JOINTS[:5], 'joint_7'], [0.0] * 6
+        return JOINTS, [0.0] * 6
+
+    cmd = Commander(ros_domain_id, 2, answer=answer)
+    proc = start_sim(ros_env, 'command_timeout:=2.0', 'startup_timeout:=20.0')
+    try:
+        ok = cmd.wait(lambda: cmd.status is not None and cmd.status.step > 30, 60.0)
+        st = cmd.status
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+    assert ok, err
+    # Every answered step of robot 1 was bad; robot 2 sent only good commands.
+    assert st.rejected_commands[0] >= st.step - st.missed_commands[0] - 1
+    assert st.rejected_commands[0] > 20
+    assert st.rejected_commands[1] == 0
+    assert rc == 0, err
+
+
+@pytest.mark.parametrize(
+    ('param', 'name'),
+    [
+        ('mode:=fast', 'mode'),
+        ('physics_rate_hz:=-1000.0', 'physics_rate_hz'),
+        ('robots:=0', 'robots'),
+        ('params:=nope', 'params'),
+    ],
+)
+def test_bad_parameter_exits_nonzero_naming_it(ros_env, param, name):
+    proc = start_sim(ros_env, param)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    lines = [ln for ln in err.splitlines() if ln.startswith('sim:')]
+    assert len(lines) == 1 and f'parameter {name}' in lines[0], err
+    assert 'Traceback' not in err, err
