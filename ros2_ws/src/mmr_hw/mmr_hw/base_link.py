@@ -14,6 +14,7 @@ import serial
 from mmr_hw import payload as pl
 from mmr_hw import xbee
 from mmr_hw.errors import PayloadError, TransportError, UnknownFrameError
+from mmr_hw.transport import PORT_ERRORS
 
 
 @dataclass
@@ -50,7 +51,7 @@ class BaseLink:
         frame = xbee.transmit_request(fid, self.address, pl.encode(msg), self.escaped)
         try:
             self.port.write(frame)
-        except (OSError, serial.SerialException) as exc:
+        except PORT_ERRORS as exc:
             raise TransportError(f'base link port {self.port.name!r} lost: {exc}') from exc
         self.stats.bytes_tx += len(frame)
         self.stats.frames_tx += 1
@@ -75,7 +76,7 @@ class BaseLink:
         try:
             n = self.port.in_waiting
             data = self.port.read(n) if n else b''
-        except (OSError, serial.SerialException) as exc:
+        except PORT_ERRORS as exc:
             raise TransportError(f'base link port {self.port.name!r} lost: {exc}') from exc
         if not data:
             return []

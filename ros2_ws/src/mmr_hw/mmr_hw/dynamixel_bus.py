@@ -17,7 +17,6 @@ import importlib.metadata
 from dataclasses import dataclass
 
 import numpy as np
-import serial
 from dynamixel_sdk import COMM_SUCCESS, GroupBulkRead, GroupSyncWrite, PacketHandler
 
 from mmr_hw import mx64
@@ -27,7 +26,7 @@ from mmr_hw.errors import (
     SdkVersionError,
     TransportError,
 )
-from mmr_hw.transport import UrlPortHandler
+from mmr_hw.transport import PORT_ERRORS, UrlPortHandler
 
 SUPPORTED_SDK = '3.7.'
 
@@ -142,7 +141,7 @@ class DynamixelBus:
         if self.is_open:
             try:
                 self._port.closePort()
-            except (OSError, serial.SerialException):
+            except PORT_ERRORS:
                 pass
             self.is_open = False
 
@@ -154,7 +153,7 @@ class DynamixelBus:
         """
         try:
             res = fn(self._port, *args)
-        except (OSError, serial.SerialException) as exc:
+        except PORT_ERRORS as exc:
             self._port.is_using = False
             raise TransportError(f'dynamixel port {self._port.port_name!r} lost: {exc}') from exc
         except TypeError as exc:
@@ -214,7 +213,7 @@ class DynamixelBus:
             self._sync.addParam(i, [v & 0xFF, v >> 8])
         try:
             result = self._sync.txPacket()
-        except (OSError, serial.SerialException) as exc:
+        except PORT_ERRORS as exc:
             self._port.is_using = False
             raise TransportError(f'dynamixel port {self._port.port_name!r} lost: {exc}') from exc
         if result != COMM_SUCCESS:
@@ -244,7 +243,7 @@ class DynamixelBus:
                 blocks.append(bytes(data))
                 errors[k] = error
                 self.bytes_rx += 6 + length
-        except (OSError, serial.SerialException) as exc:
+        except PORT_ERRORS as exc:
             self._port.is_using = False
             raise TransportError(f'dynamixel port {self._port.port_name!r} lost: {exc}') from exc
         except TypeError as exc:

@@ -4,10 +4,15 @@ slave, ``loop://`` or ``socket://host:port`` all work, plus a dynamixel-sdk Port
 opens its port the same way.
 """
 
+import termios
+
 import serial
 from dynamixel_sdk import PortHandler
 
 from mmr_hw.errors import TransportError
+
+#: What pyserial and termios raise when a port goes away (EIO on a closed pty, unplugged USB).
+PORT_ERRORS = (OSError, serial.SerialException, termios.error)
 
 
 def open_port(url: str, baudrate: int, timeout: float | None = 0.0) -> serial.SerialBase:

@@ -33,8 +33,10 @@ class SecondOrderFilter:
 
     .. math:: \ddot x_f = \omega_n^2 (x - x_f) - 2\zeta\omega_n \dot x_f
 
-    discretised exactly for an input held over each sample (zero-order hold), so it is stable
-    for any sample period; the output :math:`\dot x_f` is the velocity estimate [unit/s].
+    discretised exactly for an input that ramps linearly between samples (first-order hold,
+    ramp invariant): stable for any sample period, and a constant-speed wheel gives exactly its
+    speed at every sample once the transient has died out (a zero-order hold would bias the
+    sampled velocity at 20 Hz). The output :math:`\dot x_f` is the velocity estimate [unit/s].
 
     Parameters
     ----------
@@ -53,12 +55,14 @@ class SecondOrderFilter:
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self.x = None  # (2,) [x_f, ẋ_f]
 
-    def _discrete(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def _discrete(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         key = round(dt, 6)
         if key not in self._cache:
-            m = np.zeros((3, 3))
-            m[:2, :2], m[:2, 2] = self._a * dt, self._b * dt
-            self._cache[key] = _expm(m)[:2, :2], _expm(m)[:2, 2]
+            # States (x_f, ẋ_f, u, u̇): expm gives Φ, Γ0 (from u_k) and Γ1 (from u̇).
+            m = np.zeros((4, 4))
+            m[:2, :2], m[:2, 2], m[2, 3] = self._a, self._b, 1.0
+            e = _expm(m * dt)
+            self._cache[key] = e[:2, :2], e[:2, 2], e[:2, 3]
             if len(self._cache) > 64:
                 self._cache.pop(next(iter(self._cache)))
         return self._cache[key]
@@ -68,8 +72,9 @@ class SecondOrderFilter:
         if self.x is None:
             self.x = np.array([x, 0.0])
         elif dt > 0.0:
-            ad, bd = self._discrete(dt)
-            self.x = ad @ self.x + bd * x
+            phi, g0, g1 = self._discrete(dt)
+            self.x = phi @ self.x + g0 * self._u + g1 * (x - self._u) / dt
+        self._u = x
         return float(self.x[0]), float(self.x[1])
 
 
