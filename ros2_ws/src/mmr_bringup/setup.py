@@ -25,6 +25,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).
-        'console_scripts': [],
+        'console_scripts': [
+            'recorder = mmr_bringup.recorder_node:main',
+        ],
     },
 )
