@@ -389,6 +389,7 @@ class BagRecorder:
         storage = self._writer.storage
         assert isinstance(storage, _McapStorage)
         storage.chunk_size = self.chunk_size
+        storage.bio.flush()  # magic and header on disk: even an at-once killed bag is MCAP
         self._storage = storage
         self._last_flush = self.clock()
         self._closed = False
