@@ -253,8 +253,10 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
     bag = tmp_path / 'bag'
     t_start = time.time_ns()
     recorder = _start_recorder(bag, ros_env)
+    sim_bag = tmp_path / 'sim_bag'
+    sim_recorder = _start_recorder(sim_bag, ros_env, '-p', 'use_sim_time:=true')
     listener = _Listener(ros_domain_id)
-    publisher = _start_publisher(ros_env, N, RATE, nsubs=2)  # the recorder and the listener
+    publisher = _start_publisher(ros_env, N, RATE, nsubs=3)  # 2 recorders and the listener
     try:
         _wait_line(publisher, 'MATCHED', 90)
         # The type hashes the publisher advertises over DDS: independent truth for the bag's.
@@ -268,11 +270,13 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
         time.sleep(1.0)  # in-flight best-effort samples
         rc, err = _stop(recorder, signal.SIGINT)
         t_end = time.time_ns()
+        sim_rc, sim_err = _stop(sim_recorder, signal.SIGINT)
     finally:
         listener.close()
         _stop(publisher)
-        if recorder.poll() is None:
-            _stop(recorder)
+        for proc in (recorder, sim_recorder):
+            if proc.poll() is None:
+                _stop(proc)
     assert rc == 0, err
     assert f'bag {bag} closed' in err
 
@@ -313,6 +317,18 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
             # Receive time on the node clock (wall time here: no use_sim_time).
             assert t_start <= stamp <= t_end, (topic, i)
         print(f'{topic}: published {N}, bag {len(bag_msgs)}, listener {len(heard)}')
+
+    # use_sim_time:=true: messages are stamped with the /clock time the recorder last heard.
+    # /clock message i carries i s + 1000 i ns (build()), so every stamp lies in
+    # [0, (N - 1) s + 1000 (N - 1) ns] and never decreases along /clock.
+    assert sim_rc == 0, sim_err
+    _, sim_got = _read_bag(sim_bag)
+    last_clock = (N - 1) * 1_000_000_000 + 1000 * (N - 1)
+    for topic, msgs in sim_got.items():
+        assert all(0 <= stamp <= last_clock for stamp, _, _ in msgs), topic
+    clock_stamps = [stamp for stamp, _, _ in sim_got['/clock']]
+    assert clock_stamps == sorted(clock_stamps)
+    assert clock_stamps[-1] >= (N - 2) * 1_000_000_000  # it followed /clock to the end
 
 
 @pytest.mark.system

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -125,9 +126,12 @@ class RecorderNode(Node):
         self._records: dict[str, TopicRecord] = {}
         self._warned: set[str] = set()
         self._discover()
-        self.create_timer(float(p['discovery_period']), self._discover)
-        # Ticks at the flush period; maybe_flush flushes only chunks older than that.
-        self.create_timer(float(p['flush_period']) / 2, self._bag.maybe_flush)
+        # Steady-clock timers: with use_sim_time a node-clock timer would not tick before the
+        # first /clock, and the /clock publisher would never be discovered.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(float(p['discovery_period']), self._discover, clock=steady)
+        # Ticks at half the flush period; maybe_flush flushes only chunks older than it.
+        self.create_timer(float(p['flush_period']) / 2, self._bag.maybe_flush, clock=steady)
         what = ', '.join(sorted(self._explicit)) if self._explicit else 'every mmr topic'
         self.get_logger().info(f'recording {what} into {output}')
 
