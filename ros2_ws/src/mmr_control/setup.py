@@ -25,6 +25,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         # An executable appears here when its node works (no placeholders).
-        'console_scripts': [],
+        'console_scripts': [
+            'coordinator = mmr_control.coordinator_node:main',
+            'controller = mmr_control.controller_node:main',
+        ],
     },
 )

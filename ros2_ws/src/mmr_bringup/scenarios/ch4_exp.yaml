@@ -10,8 +10,8 @@ law: vdc
 gains: {vdc: ch4_exp, computed_torque: ch4_exp}
 duration: 32.0
 robots:
-  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
-  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+  - {name: mmr1, grasp: [0.0, -0.2, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.2, 0.0, 0.0, 0.0, -1.5707963267948966]}
 trajectory: {type: sinusoid_y, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, -0.1, 0.47, 0.0], duration: 30.0, amplitude: 0.2, periods: 1}
 internal_force: {lambda_d: [0.0, 0.0, 0.0]}
 workspace: {x: [-1.0, 4.0], y: [-1.5, 1.5], z: [0.3, 0.6]}

@@ -9,7 +9,7 @@ law: vdc
 gains: {vdc: ch4_exp, computed_torque: ch4_exp}
 duration: 42.0
 robots:
-  - {name: mmr1, grasp: [0.0, -0.1, 0.0, 0.0, 0.0, 1.5707963267948966]}
-  - {name: mmr2, grasp: [0.0, 0.1, 0.0, 0.0, 0.0, -1.5707963267948966]}
+  - {name: mmr1, grasp: [0.0, -0.2, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.2, 0.0, 0.0, 0.0, -1.5707963267948966]}
 trajectory: {type: sinusoid_y, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, 5.0, 0.47, 0.0], duration: 40.0, amplitude: 0.3, periods: 1}
 workspace: {x: [-1.0, 4.0], y: [-1.0, 6.0], z: [0.3, 0.6]}

@@ -90,7 +90,7 @@ class Scenario:
     world: Mapping[str, Any]
     source: str = '<dict>'
 
-    # -- construction -------------------------------------------------------------------------
+    # -- construction -----------------------------------------------------------------------------
     @classmethod
     def load(
         cls,
@@ -186,7 +186,7 @@ class Scenario:
             source=source,
         )
 
-    # -- derived ------------------------------------------------------------------------------
+    # -- derived ----------------------------------------------------------------------------------
     @property
     def robot_names(self) -> tuple[str, ...]:
         return tuple(r.name for r in self.robots)
@@ -200,6 +200,28 @@ class Scenario:
         x = self.trajectory().start().x
         return [float(x[0]), float(x[1]), float(x[2]), 0.0, 0.0, float(x[3])]
 
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as a plain mapping that :meth:`from_dict` reads back to an equal one.
+
+        Overrides are baked in and a ring layout is written out as the explicit robot list, so
+        the file ``mmr run`` writes for its nodes (``DIR/scenario.yaml``) says exactly what ran.
+        """
+        return {
+            'name': self.name,
+            'description': self.description,
+            'thesis': self.thesis,
+            'params': self.params,
+            'law': self.law,
+            'gains': {self.law: self.gain_set if self.gain_set != 'inline' else dict(self.gains)},
+            'duration': self.duration,
+            'control_period': self.control_period,
+            'robots': [{'name': r.name, 'grasp': list(r.grasp)} for r in self.robots],
+            'trajectory': copy.deepcopy(dict(self.trajectory_config)),
+            'internal_force': copy.deepcopy(dict(self.internal_force)),
+            'workspace': copy.deepcopy(dict(self.workspace)),
+            'world': copy.deepcopy(dict(self.world)),
+        }
+
     def world_dict(self) -> dict[str, Any]:
         """The sim's world mapping (``mmr_sim`` ``WorldConfig.from_dict``) for this scenario."""
         world = copy.deepcopy(dict(self.world))
@@ -210,7 +232,7 @@ class Scenario:
         return world
 
 
-# -- helpers ----------------------------------------------------------------------------------
+# -- helpers -------------------------------------------------------------------------------------
 def _positive(value: Any, key: str, fail) -> float:
     try:
         v = float(value)

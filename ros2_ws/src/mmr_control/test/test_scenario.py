@@ -136,3 +136,13 @@ def test_missing_file_is_named(tmp_path):
     bad.write_text('name: [unclosed\n')
     with pytest.raises(ScenarioError, match='not valid YAML'):
         Scenario.load(bad)
+
+
+def test_to_dict_round_trips_with_overrides_baked_in():
+    d = copy.deepcopy(BASE)
+    d['robots'] = {'layout': 'ring', 'count': 2, 'radius': 0.5}
+    s = Scenario.from_dict(d, law='computed_torque', robots=3, duration=4.0)
+    back = Scenario.from_dict(yaml.safe_load(yaml.safe_dump(s.to_dict())))
+    assert back.law == 'computed_torque' and back.duration == 4.0
+    assert back.robots == s.robots and back.gains == s.gains
+    assert back.world_dict() == s.world_dict()

@@ -12,6 +12,8 @@ geometry_msgs/Pose pose_desired
 # Desired grasp twist V_ic^d (the object's desired twist carried to the grasp by ^oU_Tic),
 # linear [m/s], angular [rad/s].
 geometry_msgs/Twist twist_desired
+# Time derivative of V_ic^d: linear [m/s^2], angular [rad/s^2].
+geometry_msgs/Accel twist_desired_dot
 # Required contact twist V_ic^r (thesis (4.16)-(4.17)): linear [m/s], angular [rad/s].
 geometry_msgs/Twist twist_required
 # Time derivative of V_ic^r: linear [m/s^2], angular [rad/s^2].

@@ -12,7 +12,9 @@ float64[3] position_error
 # Grasp orientation error (axis-angle vector of R_d R^T) in the world frame [rad].
 float64[3] orientation_error
 # The law's own error signals (e.g. V^r - V per body, sliding surfaces s, backstepping errors);
-# their meaning and units are named one per entry in signal_names.
+# their meaning and units are named one per entry in signal_names. signal_names (and
+# theta_names below) are filled in the first message and then once every 200 messages (1 s at
+# 200 Hz), empty otherwise: the layout does not change during a run.
 float64[] signals
 string[] signal_names
 # Contact-wrench error ^{T_ic}F^r - ^{T_ic}F at the grasp, in {T_ic}: force [N], torque [N.m].

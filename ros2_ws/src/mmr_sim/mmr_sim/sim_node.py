@@ -30,6 +30,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from mmr_control import qos
+from mmr_control.scenario import Scenario, ScenarioError
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_sim.config import KNOWN_PARAMS, WorldConfig
 from mmr_sim.layout import default_world
@@ -90,6 +91,13 @@ class SimNode(Node):
     # --- parameters ----------------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
         specs = [
+            (
+                'scenario_file',
+                '',
+                'scenario YAML (docs/scenarios.md) the whole graph runs; when set it gives the '
+                'world, the parameter set, the robots and the control period, and world_file, '
+                'params, robots and control_period are not used',
+            ),
             (
                 'world_file',
                 '',
@@ -158,6 +166,14 @@ class SimNode(Node):
                 raise ValueError(f'parameter {name}: {v!r} must be a positive number')
         if not (math.isfinite(out['startup_timeout']) and out['startup_timeout'] >= 0.0):
             raise ValueError(f'parameter startup_timeout: {out["startup_timeout"]!r} must be >= 0')
+        if out['scenario_file']:
+            try:
+                self._scenario = Scenario.load(out['scenario_file'])
+            except ScenarioError as e:
+                raise ValueError(f'parameter scenario_file: {e}') from None
+            out['control_period'] = self._scenario.control_period
+            out['params'] = self._scenario.params
+            out['robots'] = len(self._scenario.robots)
         ratio = out['control_period'] * out['physics_rate_hz']
         if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
             raise ValueError(
@@ -167,6 +183,10 @@ class SimNode(Node):
         return out
 
     def _world_config(self, p: dict) -> WorldConfig:
+        if p['scenario_file']:
+            d = self._scenario.world_dict()
+            d.setdefault('physics_dt', 1.0 / p['physics_rate_hz'])
+            return WorldConfig.from_dict(d)
         if p['world_file']:
             path = Path(p['world_file'])
             try:
@@ -268,7 +288,12 @@ class SimNode(Node):
 
     def _gather_lockstep(self, k: int, state: WorldState) -> None:
         t0 = time.monotonic()
-        deadline = t0 + self.command_timeout
+        # The first step also waits for the rest of the graph to come up (the coordinator
+        # answers only once every robot is up), so it gets the start-up allowance.
+        timeout = (
+            max(self.command_timeout, self.startup_timeout) if k == 0 else self.command_timeout
+        )
+        deadline = t0 + timeout
         t_repub = t0 + self.republish_period
         while self.context.ok():
             if all(k in box for box in self._by_step):

@@ -1,0 +1,360 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The ``mmr`` command: run a scenario's whole graph, list the scenarios.
+
+    mmr list
+    mmr run SCENARIO [--law L] [--robots N] [--duration S] [--out DIR] [--backend sim|hw]
+                     [--realtime] [--gui]
+
+``mmr run`` starts the backend (sim or hw), the coordinator and one controller per robot as
+separate processes from the same scenario file the launch file reads, shows progress, stops
+everything cleanly at the end or on Ctrl-C, and writes ``DIR/metrics.json``. Each process's
+output goes to ``DIR/logs/<node>.log``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from mmr_bringup.graph import (
+    BACKENDS,
+    NodeSpec,
+    node_specs,
+    scenario_path,
+    write_effective_scenario,
+)
+from mmr_bringup.metrics import summary_table
+from mmr_bringup.scenarios import shipped_scenarios
+from mmr_control.scenario import LAWS, Scenario, ScenarioError
+
+__all__ = ['main', 'executable_path']
+
+#: Seconds a node gets after SIGINT before SIGTERM, and after SIGTERM before SIGKILL.
+_STOP_GRACE = 10.0
+#: Wall seconds to wait for every robot to come up before giving up.
+_STARTUP_TIMEOUT = 60.0
+
+
+class RunError(RuntimeError):
+    """A run that cannot go on; the message says why, in one sentence."""
+
+
+def executable_path(package: str, executable: str) -> Path:
+    """Where ``ros2 run <package> <executable>`` would find the executable."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = Path(get_package_prefix(package))
+    except PackageNotFoundError:
+        raise RunError(
+            f'package {package} is not installed: build the workspace (make setup) and source it '
+            f'(source scripts/env.sh)'
+        ) from None
+    path = prefix / 'lib' / package / executable
+    if not path.is_file():
+        raise RunError(f'{package} has no executable {executable!r} (looked for {path})')
+    return path
+
+
+def _run_env(domain_id: int | None) -> dict[str, str]:
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+    elif 'ROS_DOMAIN_ID' not in env:
+        # A run of its own: parallel runs on one machine never hear each other.
+        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+class _Graph:
+    """The child processes of one run; stops all of them, whatever happens."""
+
+    def __init__(self, specs: list[NodeSpec], extra: dict[str, dict], env: dict, logs: Path):
+        self.procs: list[tuple[NodeSpec, subprocess.Popen, Path]] = []
+        logs.mkdir(parents=True, exist_ok=True)
+        try:
+            for spec in specs:
+                exe = executable_path(spec.package, spec.executable)
+                params = dict(spec.parameters, **extra.get(spec.executable, {}))
+                spec = NodeSpec(spec.package, spec.executable, spec.name, spec.namespace, params)
+                log = logs / f'{spec.label().replace("/", "_")}.log'
+                with open(log, 'wb') as fh:
+                    proc = subprocess.Popen(
+                        [str(exe), *spec.ros_args()],
+                        env=env,
+                        stdout=fh,
+                        stderr=subprocess.STDOUT,
+                        stdin=subprocess.DEVNULL,
+                        start_new_session=True,  # our Ctrl-C is forwarded, not broadcast
+                    )
+                self.procs.append((spec, proc, log))
+        except BaseException:
+            self.stop()
+            raise
+
+    def exited(self) -> list[tuple[NodeSpec, int, Path]]:
+        return [(s, p.returncode, log) for s, p, log in self.procs if p.poll() is not None]
+
+    def stop(self) -> dict[str, int]:
+        """SIGINT every node, then SIGTERM, then SIGKILL; return each exit code."""
+        for sig, grace in ((signal.SIGINT, _STOP_GRACE), (signal.SIGTERM, _STOP_GRACE)):
+            for _, p, _ in self.procs:
+                if p.poll() is None:
+                    try:
+                        p.send_signal(sig)
+                    except ProcessLookupError:
+                        pass
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(p.poll() is None for _, p, _ in self.procs):
+                time.sleep(0.05)
+        for _, p, _ in self.procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        return {s.label(): p.returncode for s, p, _ in self.procs}
+
+
+def _tail(path: Path, lines: int = 1) -> str:
+    try:
+        text = path.read_text(errors='replace').strip().splitlines()
+    except OSError:
+        return ''
+    return ' | '.join(text[-lines:])
+
+
+class _Progress:
+    """One status line, rewritten in place on a terminal, printed every few seconds otherwise."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self._last = 0.0
+
+    def show(self, text: str, force: bool = False) -> None:
+        now = time.monotonic()
+        if self.tty:
+            self.stream.write('\r' + text[:120].ljust(120))
+            self.stream.flush()
+        elif force or now - self._last >= 5.0:
+            self.stream.write(text + '\n')
+            self.stream.flush()
+            self._last = now
+
+    def done(self) -> None:
+        if self.tty:
+            self.stream.write('\n')
+            self.stream.flush()
+
+
+def _default_out(scenario: Scenario) -> Path:
+    stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
+    return Path('runs') / f'{scenario.name}-{scenario.law}-{stamp}'
+
+
+def run(args: argparse.Namespace) -> int:
+    """``mmr run``: returns the process exit code."""
+    try:
+        path = scenario_path(args.scenario)
+        scenario = Scenario.load(path, law=args.law, robots=args.robots, duration=args.duration)
+    except (ScenarioError, FileNotFoundError) as exc:
+        print(f'mmr run: {exc}', file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else _default_out(scenario)
+    if (out / 'metrics.json').exists():
+        print(
+            f'mmr run: {out} already holds a run (metrics.json); choose another --out',
+            file=sys.stderr,
+        )
+        return 2
+    scenario_file = write_effective_scenario(scenario, out)
+    env = _run_env(args.domain_id)
+    trigger = 'timer' if (args.realtime or args.backend == 'hw') else 'lockstep'
+    extra = {
+        'sim': {
+            'mode': 'realtime' if args.realtime else 'lockstep',
+            'gui': args.gui,
+            'startup_timeout': _STARTUP_TIMEOUT,
+        },
+        # mmr run starts the trajectory itself once the whole graph (this watcher included)
+        # has discovered itself, so no sample is lost to discovery.
+        'coordinator': {'trigger': trigger, 'auto_start': False},
+        'controller': {'trigger': trigger},
+    }
+    specs = node_specs(scenario, scenario_file, backend=args.backend)
+
+    import threading
+
+    import rclpy
+    import rclpy.signals
+    from rclpy.executors import SingleThreadedExecutor
+
+    from mmr_bringup.monitor import RunMonitor
+
+    print(
+        f'mmr run: {scenario.name} ({scenario.description}) with law {scenario.law}, '
+        f'{len(scenario.robots)} robots, {scenario.duration:g} s, backend {args.backend}, '
+        f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}\n         output: {out}'
+    )
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+    progress = _Progress(sys.stdout)
+    interrupted = False
+    failure: str | None = None
+    graph = None
+    rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    monitor = RunMonitor(scenario)
+    executor = SingleThreadedExecutor()
+    executor.add_node(monitor)
+    # The monitor keeps up with every message in a thread of its own; this thread supervises.
+    spinner = threading.Thread(target=executor.spin, name='monitor', daemon=True)
+    spinner.start()
+    previous = signal.getsignal(signal.SIGINT)
+
+    def on_sigint(signum, frame):
+        nonlocal interrupted
+        interrupted = True
+
+    signal.signal(signal.SIGINT, on_sigint)
+    signal.signal(signal.SIGTERM, on_sigint)
+    started = time.monotonic()
+    start_future = None
+    try:
+        graph = _Graph(specs, extra, env, out / 'logs')
+        while not interrupted:
+            time.sleep(0.05)
+            dead = graph.exited()
+            if dead:
+                spec, code, log = dead[0]
+                if monitor.phase in ('finished',) and code == 0:
+                    break
+                failure = f'{spec.label()} exited with code {code}: {_tail(log) or "(no output)"}'
+                break
+            if monitor.coordinator_errors and monitor.phase == 'error':
+                failure = 'coordinator: ' + '; '.join(monitor.coordinator_errors)
+                break
+            if monitor.phase == 'finished':
+                break
+            wall = time.monotonic() - started
+            if monitor.phase == 'waiting' and start_future is None and monitor.graph_ready():
+                start_future = monitor.request_start()
+            if (
+                start_future is not None
+                and start_future.done()
+                and not start_future.result().success
+            ):
+                failure = f'the coordinator refused to start: {start_future.result().message}'
+                break
+            if monitor.phase == 'waiting' and wall > _STARTUP_TIMEOUT:
+                failure = (
+                    f'the graph did not come up within {_STARTUP_TIMEOUT:g} s (robots seen: '
+                    f'{", ".join(monitor.robots_seen) or "none"}); see {out / "logs"}'
+                )
+                break
+            s = monitor.sim_status
+            rtf = f' | RTF {s.real_time_factor:.2f}x' if s is not None else ''
+            pct = 100.0 * monitor.elapsed / scenario.duration if scenario.duration else 0.0
+            progress.show(
+                f'  [{monitor.phase:>8}] t = {monitor.elapsed:6.2f} / {scenario.duration:g} s '
+                f'({pct:5.1f} %){rtf} | wall {wall:6.1f} s'
+            )
+    finally:
+        progress.done()
+        codes = graph.stop() if graph is not None else {}
+        time.sleep(0.3)  # the last status messages
+        executor.shutdown()
+        spinner.join(timeout=5.0)
+        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    result = 0
+    if failure:
+        print(f'mmr run: {failure}', file=sys.stderr)
+        result = 1
+    elif interrupted:
+        print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
+        result = 130
+    bad = {k: v for k, v in codes.items() if v not in (0, -signal.SIGINT)}
+    if bad and not failure:
+        print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)
+        result = result or 1
+    try:
+        metrics = monitor.metrics()
+        metrics.update(
+            {
+                'scenario': scenario.name,
+                'law': scenario.law,
+                'robots': len(scenario.robots),
+                'complete': result == 0,
+                'exit_codes': codes,
+            }
+        )
+        (out / 'metrics.json').write_text(json.dumps(_jsonable(metrics), indent=2) + '\n')
+        print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
+        print(f'\n  outputs: {out}/ (metrics.json, scenario.yaml, logs/)')
+    except (RuntimeError, ValueError) as exc:
+        print(f'mmr run: no metrics: {exc}', file=sys.stderr)
+        result = result or 1
+    finally:
+        monitor.destroy_node()
+        rclpy.try_shutdown()
+    return result
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def list_scenarios(_: argparse.Namespace) -> int:
+    """``mmr list``: the shipped scenarios, one line each."""
+    for name, path in shipped_scenarios().items():
+        try:
+            s = Scenario.load(path)
+            print(
+                f'{name:<18} {s.params:<11} {len(s.robots)} robots  {s.duration:5.1f} s  '
+                f'{s.thesis:<28} {s.description}'
+            )
+        except ScenarioError as exc:
+            print(f'{name:<18} INVALID: {exc}')
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='mmr', description='mmr: cooperative transport runs')
+    sub = parser.add_subparsers(dest='command', required=True)
+    p_run = sub.add_parser('run', help='run a scenario (sim, coordinator, controllers)')
+    p_run.add_argument('scenario', help='a scenario name (mmr list) or a YAML file')
+    p_run.add_argument('--law', choices=LAWS, help='control law (default: the scenario\'s)')
+    p_run.add_argument('--robots', type=int, help='number of robots (ring-layout scenarios)')
+    p_run.add_argument('--duration', type=float, help='run length [s] (default: the scenario\'s)')
+    p_run.add_argument('--out', help='output folder (default: runs/<scenario>-<law>-<time>)')
+    p_run.add_argument('--backend', choices=BACKENDS, default='sim')
+    p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
+    p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
+    p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')
+    p_run.set_defaults(func=run)
+    p_list = sub.add_parser('list', help='list the shipped scenarios')
+    p_list.set_defaults(func=list_scenarios)
+    args = parser.parse_args(argv)
+    if getattr(args, 'robots', None) is not None and args.robots < 2:
+        parser.error('--robots: a team needs at least 2 robots')
+    return args.func(args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,115 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The node graph of one run, as data: which executables, in which namespaces, with which
+parameters. ``mmr run`` starts these as processes; the launch file turns the same list into
+``launch_ros`` Nodes, so both start exactly the same graph from the same scenario file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mmr_control.scenario import Scenario
+
+__all__ = ['BACKENDS', 'NodeSpec', 'node_specs', 'write_effective_scenario', 'scenario_path']
+
+#: The two interchangeable robot backends (same topics, DESIGN.md "The graph").
+BACKENDS = ('sim', 'hw')
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the graph: ``ros2 run <package> <executable> --ros-args ...``."""
+
+    package: str
+    executable: str
+    name: str
+    namespace: str = '/'
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+    def ros_args(self) -> list[str]:
+        """The ``--ros-args`` part of the command line (node name, namespace, parameters)."""
+        args = ['--ros-args', '-r', f'__node:={self.name}', '-r', f'__ns:={self.namespace}']
+        for key, value in self.parameters.items():
+            args += ['-p', f'{key}:={_param_literal(value)}']
+        return args
+
+    def label(self) -> str:
+        return f'{self.namespace.rstrip("/")}/{self.name}'.lstrip('/') or self.name
+
+
+def _param_literal(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, str):
+        return value
+    return yaml.safe_dump(value, default_flow_style=True).strip()
+
+
+def scenario_path(name_or_path: str) -> Path:
+    """A scenario file from a path, or a shipped scenario by name (``mmr list``)."""
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml') or p.exists():
+        return p
+    from mmr_bringup.scenarios import shipped_scenarios
+
+    shipped = shipped_scenarios()
+    if name_or_path not in shipped:
+        raise FileNotFoundError(
+            f'no scenario {name_or_path!r}: not a file, and not one of the shipped scenarios '
+            f'({", ".join(sorted(shipped))}); `mmr list` prints them'
+        )
+    return shipped[name_or_path]
+
+
+def write_effective_scenario(scenario: Scenario, out_dir: Path) -> Path:
+    """Write the scenario with its overrides applied to ``out_dir/scenario.yaml``.
+
+    Every node reads this one file, so the sim, the coordinator and the controllers run exactly
+    the same scenario, and the output folder records what ran.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / 'scenario.yaml'
+    tmp = path.with_suffix('.yaml.tmp')
+    tmp.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
+    tmp.replace(path)
+    return path
+
+
+def node_specs(scenario: Scenario, scenario_file: Path, backend: str = 'sim') -> list[NodeSpec]:
+    """The nodes of a run: the backend, the coordinator and one controller per robot.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario (its robot list decides the controllers).
+    scenario_file : Path
+        The file every node loads (``write_effective_scenario``).
+    backend : {'sim', 'hw'}
+        PyBullet simulation, or the lab hardware node.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
+    scenario_file = str(Path(scenario_file).resolve())
+    # The sim owns the clock; every other node runs on it (use_sim_time) in simulation.
+    common = {'scenario_file': scenario_file, 'use_sim_time': backend == 'sim'}
+    specs = []
+    if backend == 'sim':
+        specs.append(NodeSpec('mmr_sim', 'sim', 'sim', '/', {'scenario_file': scenario_file}))
+    else:
+        specs.append(NodeSpec('mmr_hw', 'hw', 'hw', '/', {'scenario_file': scenario_file}))
+    specs.append(NodeSpec('mmr_control', 'coordinator', 'coordinator', '/', dict(common)))
+    for robot in scenario.robots:
+        specs.append(
+            NodeSpec(
+                'mmr_control',
+                'controller',
+                'controller',
+                f'/{robot.name}',
+                dict(common, robot=robot.name),
+            )
+        )
+    return specs

@@ -1,0 +1,121 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Run metrics from time series (pure numpy): what ``mmr run`` writes to ``metrics.json``.
+
+Errors are taken after a settling time (2 s by default, "RMS after the first 2 s"): the first
+seconds measure the start transient, not tracking.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ['METRIC_KEYS', 'rotation_angle', 'tracking_metrics']
+
+#: Keys every metrics.json has (issue: closed-loop acceptance).
+METRIC_KEYS = (
+    'position_rms_m',
+    'position_max_m',
+    'orientation_rms_rad',
+    'internal_force_rms_n',
+    'grasp_error_max_m',
+    'deadline_misses',
+    'real_time_factor',
+)
+
+
+def rotation_angle(r_des: np.ndarray, r_act: np.ndarray) -> np.ndarray:
+    """Angle [rad] of R_d R^T for stacks of rotations, shapes (T, 3, 3) → (T,)."""
+    rel = np.einsum('tij,tkj->tik', r_des, r_act)
+    cos = (np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(math.sqrt(np.mean(x**2))) if x.size else float('nan')
+
+
+def tracking_metrics(
+    t: np.ndarray,
+    p_des: np.ndarray,
+    p_act: np.ndarray,
+    r_des: np.ndarray,
+    r_act: np.ndarray,
+    internal_force_error: np.ndarray | None = None,
+    settle: float = 2.0,
+) -> dict[str, float]:
+    """Object tracking metrics.
+
+    Parameters
+    ----------
+    t : (T,) ndarray
+        Sample times [s] from the start of the trajectory.
+    p_des, p_act : (T, 3) ndarray
+        Desired and actual object positions in the world frame [m].
+    r_des, r_act : (T, 3, 3) ndarray
+        Desired and actual object orientations ^wR_o.
+    internal_force_error : (T, k) ndarray, optional
+        F_int^d − F_int per sample; the force rows (3 per robot pair) in [N]. Its RMS is of the
+        Euclidean norm per sample.
+    settle : float
+        Samples with ``t < settle`` [s] are left out.
+
+    Returns
+    -------
+    dict
+        ``position_rms_m``, ``position_max_m``, ``orientation_rms_rad``,
+        ``orientation_max_rad``, ``internal_force_rms_n``, ``samples``, and the same position
+        figures over the first and last fifth of the kept samples (``position_rms_first_m``,
+        ``position_rms_last_m``) so a run can show its error shrinking.
+    """
+    t = np.asarray(t, dtype=float)
+    keep = t >= settle
+    if not np.any(keep):
+        raise ValueError(
+            f'no samples after the {settle} s settling time '
+            f'(run lasted {t.max() if t.size else 0:.2f} s)'
+        )
+    pos = np.linalg.norm(np.asarray(p_des) - np.asarray(p_act), axis=1)[keep]
+    ang = rotation_angle(np.asarray(r_des), np.asarray(r_act))[keep]
+    fifth = max(1, pos.size // 5)
+    out = {
+        'position_rms_m': _rms(pos),
+        'position_max_m': float(pos.max()),
+        'orientation_rms_rad': _rms(ang),
+        'orientation_max_rad': float(ang.max()),
+        'position_rms_first_m': _rms(pos[:fifth]),
+        'position_rms_last_m': _rms(pos[-fifth:]),
+        'samples': int(pos.size),
+    }
+    if internal_force_error is not None and np.size(internal_force_error):
+        e = np.asarray(internal_force_error, dtype=float)[keep]
+        out['internal_force_rms_n'] = _rms(np.linalg.norm(e, axis=1))
+    else:
+        out['internal_force_rms_n'] = float('nan')
+    return out
+
+
+def summary_table(metrics: Mapping[str, Any]) -> str:
+    """A short fixed-width table of the headline metrics, for the terminal."""
+    rows = [
+        ('object position RMS', metrics.get('position_rms_m'), 1000.0, 'mm'),
+        ('object position max', metrics.get('position_max_m'), 1000.0, 'mm'),
+        ('orientation RMS', metrics.get('orientation_rms_rad'), 1.0, 'rad'),
+        ('internal force RMS', metrics.get('internal_force_rms_n'), 1.0, 'N'),
+        ('grasp error max', metrics.get('grasp_error_max_m'), 1000.0, 'mm'),
+        ('deadline misses', metrics.get('deadline_misses'), 1.0, ''),
+        ('real-time factor', metrics.get('real_time_factor'), 1.0, 'x'),
+    ]
+    lines = []
+    for label, value, scale, unit in rows:
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            shown = 'n/a'
+        elif isinstance(value, int):
+            shown = f'{value}'
+        else:
+            shown = f'{value * scale:.4g}'
+        lines.append(f'  {label:<22} {shown:>10} {unit}')
+    return '\n'.join(lines)

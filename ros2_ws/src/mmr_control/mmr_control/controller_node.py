@@ -1,0 +1,233 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Node ``controller``: one robot's law, in its namespace ``/mmr<i>``.
+
+Inputs: ``joint_states``, ``odom`` (the backend), ``contact_reference`` (the coordinator) and
+``ee_wrench`` (for the recorded wrench error). Output: ``effort_command`` every control period
+and ``controller_state``.
+
+Triggering (parameter ``trigger``):
+* ``lockstep`` (the sim's lockstep mode, default): the law runs once per control period k, as
+  soon as the joint state, odometry and contact reference stamped t_k = k·period have all
+  arrived; the command carries ``step = k``. Deterministic, and as fast as the graph allows.
+* ``timer``: a timer every ``control_period`` (in sim time under ``use_sim_time``, else wall
+  time) runs the law on the latest inputs, as on the lab robots.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from mmr_control import qos
+from mmr_control.conversions import (
+    pose_to_se3,
+    set_stamp_ns,
+    stamp_ns,
+    twist_to_array,
+    wrench_to_array,
+    yaw_of_quaternion,
+)
+from mmr_control.model import MMRModel
+from mmr_control.robot_control import ContactReference, RobotState, make_robot_controller
+from mmr_control.scenario import Scenario, ScenarioError
+from mmr_description import ACTUATED_JOINTS
+from mmr_msgs.msg import ContactReference as ContactReferenceMsg
+from mmr_msgs.msg import ControllerState, JointEffortCommand
+
+TRIGGERS = ('lockstep', 'timer')
+#: theta_names is sent with every this many controller_state messages (and the first).
+_NAMES_EVERY = 200
+
+
+class ControllerNode(Node):
+    """Runs one robot's control law (module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__('controller')
+        for name, default, desc in (
+            ('scenario_file', '', 'scenario YAML the graph runs (law, gains, parameter set)'),
+            ('robot', '', 'robot name in the scenario, e.g. mmr1 (default: the namespace)'),
+            ('trigger', 'lockstep', f'when the law runs: {" | ".join(TRIGGERS)}'),
+        ):
+            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
+        path = self.get_parameter('scenario_file').value
+        if not path:
+            raise ValueError('parameter scenario_file: required (the scenario YAML to run)')
+        try:
+            self.scenario = Scenario.load(path)
+        except ScenarioError as e:
+            raise ValueError(f'parameter scenario_file: {e}') from None
+        robot = self.get_parameter('robot').value or self.get_namespace().strip('/')
+        if robot not in self.scenario.robot_names:
+            raise ValueError(
+                f'parameter robot: {robot!r} is not a robot of scenario {self.scenario.name} '
+                f'({", ".join(self.scenario.robot_names)})'
+            )
+        self.robot = robot
+        self.trigger = self.get_parameter('trigger').value
+        if self.trigger not in TRIGGERS:
+            raise ValueError(f'parameter trigger: {self.trigger!r} is not one of {TRIGGERS}')
+        self.period = self.scenario.control_period
+        self.period_ns = int(round(self.period * 1e9))
+        self.law = make_robot_controller(
+            self.scenario.law,
+            MMRModel.from_parameter_set(self.scenario.params),
+            self.scenario.gains,
+        )
+        self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
+        self._js: dict[int, JointState] = {}
+        self._odom: dict[int, Odometry] = {}
+        self._ref: dict[int, ContactReferenceMsg] = {}
+        self._wrench: WrenchStamped | None = None
+        self._answered = -1
+        self.deadline_misses = 0
+        self._steps = 0
+        self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
+        self._pub_state = self.create_publisher(
+            ControllerState, 'controller_state', qos.CONTROLLER_STATE
+        )
+        self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
+        self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
+        self.create_subscription(
+            ContactReferenceMsg, 'contact_reference', self._on_ref, qos.COMMAND
+        )
+        self.create_subscription(WrenchStamped, 'ee_wrench', self._on_wrench, qos.STATE)
+        if self.trigger == 'timer':
+            self.create_timer(self.period, self._on_timer)
+        self.get_logger().info(
+            f'{robot}: law {self.scenario.law} (gains {self.scenario.gain_set}), '
+            f'{self.scenario.params}, period {self.period} s, trigger {self.trigger}'
+        )
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def _on_js(self, m: JointState) -> None:
+        self._js[stamp_ns(m.header)] = m
+        self._try(stamp_ns(m.header))
+
+    def _on_odom(self, m: Odometry) -> None:
+        self._odom[stamp_ns(m.header)] = m
+        self._try(stamp_ns(m.header))
+
+    def _on_ref(self, m: ContactReferenceMsg) -> None:
+        self._ref[stamp_ns(m.header)] = m
+        self._try(stamp_ns(m.header))
+
+    def _on_wrench(self, m: WrenchStamped) -> None:
+        self._wrench = m
+
+    def _try(self, ns: int) -> None:
+        if self.trigger != 'lockstep':
+            self._prune(keep=1)
+            return
+        k = int(round(ns / self.period_ns))
+        if k <= self._answered:
+            return  # a re-published state of a step already answered
+        if ns in self._js and ns in self._odom and ns in self._ref:
+            self._control(k, ns, self._js[ns], self._odom[ns], self._ref[ns])
+            self._answered = k
+            self._prune(older_than=ns)
+
+    def _prune(self, older_than: int | None = None, keep: int | None = None) -> None:
+        for box in (self._js, self._odom, self._ref):
+            if older_than is not None:
+                for s in [s for s in box if s <= older_than]:
+                    del box[s]
+            if keep is not None and len(box) > keep:
+                for s in sorted(box)[:-keep]:
+                    del box[s]
+
+    def _on_timer(self) -> None:
+        if not (self._js and self._odom and self._ref):
+            return
+        js = self._js[max(self._js)]
+        ns = stamp_ns(js.header)
+        self._control(
+            int(round(ns / self.period_ns)),
+            ns,
+            js,
+            self._odom[max(self._odom)],
+            self._ref[max(self._ref)],
+        )
+
+    # -- the law ----------------------------------------------------------------------------------
+    def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:
+        t0 = time.perf_counter()
+        q = np.zeros(len(ACTUATED_JOINTS))
+        qd = np.zeros(len(ACTUATED_JOINTS))
+        for name, pos, vel in zip(js.name, js.position, js.velocity, strict=False):
+            i = self._index.get(name)
+            if i is not None:
+                q[i], qd[i] = pos, vel
+        p = odom.pose.pose
+        base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
+        ref = ContactReference(
+            twist_required=twist_to_array(ref_msg.twist_required),
+            twist_required_dot=twist_to_array(ref_msg.twist_required_dot),
+            wrench_required=wrench_to_array(ref_msg.wrench_required),
+            twist_desired=twist_to_array(ref_msg.twist_desired),
+            twist_desired_dot=twist_to_array(ref_msg.twist_desired_dot),
+            pose_desired=pose_to_se3(ref_msg.pose_desired),
+        )
+        tau = self.law.step(RobotState(base, q, qd), ref, self.period)
+        cmd = JointEffortCommand()
+        set_stamp_ns(cmd.header, ns)
+        cmd.step = k
+        cmd.name = list(ACTUATED_JOINTS)
+        cmd.effort = [float(x) for x in tau]
+        self._pub_cmd.publish(cmd)
+        compute = time.perf_counter() - t0
+        if compute > self.period:
+            self.deadline_misses += 1
+        self._publish_state(k, ns, ref, compute)
+
+    def _publish_state(self, k: int, ns: int, ref: ContactReference, compute: float) -> None:
+        m = ControllerState()
+        set_stamp_ns(m.header, ns)
+        m.step = k
+        m.law = self.scenario.law
+        e = self.law.pose_error
+        m.position_error = [float(x) for x in e[:3]]
+        m.orientation_error = [float(x) for x in e[3:]]
+        m.signals = [float(x) for x in self.law.signals]
+        m.signal_names = list(self.law.signal_names) if self._steps % _NAMES_EVERY == 0 else []
+        if self._wrench is not None:
+            m.wrench_error = [
+                float(x) for x in ref.wrench_required - wrench_to_array(self._wrench.wrench)
+            ]
+        th = self.law.theta_hat()
+        m.theta_hat = [float(x) for x in th]
+        m.theta_names = self.law.theta_names() if self._steps % _NAMES_EVERY == 0 else []
+        m.compute_time = compute
+        m.deadline_misses = self.deadline_misses
+        self._pub_state.publish(m)
+        self._steps += 1
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except ValueError as e:
+        print(f'controller: {e}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(1)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

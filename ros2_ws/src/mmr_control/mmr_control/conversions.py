@@ -1,0 +1,75 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Messages ↔ arrays, for the thin nodes (one place for each conversion)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = [
+    'stamp_ns',
+    'set_stamp_ns',
+    'pose_to_se3',
+    'se3_to_pose',
+    'twist_to_array',
+    'array_to_twist',
+    'array_to_accel',
+    'wrench_to_array',
+    'array_to_wrench',
+    'yaw_of_quaternion',
+]
+
+
+def stamp_ns(header) -> int:
+    """Header stamp as integer nanoseconds (exact: lockstep pairs messages by it)."""
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def set_stamp_ns(header, ns: int) -> None:
+    header.stamp.sec, header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+
+
+def pose_to_se3(pose) -> pin.SE3:
+    o, p = pose.orientation, pose.position
+    q = pin.Quaternion(o.w, o.x, o.y, o.z)
+    q.normalize()
+    return pin.SE3(q.matrix(), np.array([p.x, p.y, p.z]))
+
+
+def se3_to_pose(M: pin.SE3, pose) -> None:
+    q = pin.Quaternion(M.rotation)
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in M.translation)
+    pose.orientation.x, pose.orientation.y = float(q.x), float(q.y)
+    pose.orientation.z, pose.orientation.w = float(q.z), float(q.w)
+
+
+def twist_to_array(tw) -> np.ndarray:
+    """geometry_msgs Twist/Accel → (6,) [linear; angular]."""
+    return np.array(
+        [tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z]
+    )
+
+
+def array_to_twist(v: np.ndarray, tw) -> None:
+    tw.linear.x, tw.linear.y, tw.linear.z = (float(x) for x in v[:3])
+    tw.angular.x, tw.angular.y, tw.angular.z = (float(x) for x in v[3:])
+
+
+array_to_accel = array_to_twist
+
+
+def wrench_to_array(w) -> np.ndarray:
+    """geometry_msgs Wrench → (6,) [force; torque]."""
+    return np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
+
+
+def array_to_wrench(f: np.ndarray, w) -> None:
+    w.force.x, w.force.y, w.force.z = (float(x) for x in f[:3])
+    w.torque.x, w.torque.y, w.torque.z = (float(x) for x in f[3:])
+
+
+def yaw_of_quaternion(o) -> float:
+    """Yaw [rad] of a geometry_msgs Quaternion (rotation about world z for a level platform)."""
+    return math.atan2(2.0 * (o.w * o.z + o.x * o.y), 1.0 - 2.0 * (o.y * o.y + o.z * o.z))
