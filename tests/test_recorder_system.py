@@ -4,11 +4,13 @@ independent subscriber in this test process, all over DDS on loopback in the tes
 
 Run as a script this file is the publisher:
 
-    python test_recorder_system.py pub N RATE NSUBS
+    python test_recorder_system.py pub N RATE NSUBS CLOCK_EXTRA
 
-waits until every mmr publisher has NSUBS subscribers, prints MATCHED, publishes message i for
-i = 0 .. N-1 on each topic at RATE [Hz] (N = 0: without end), prints DONE, and spins until
-SIGINT. The message content is a function of (topic, i) below, which the tests use as truth.
+waits until every mmr publisher has NSUBS subscribers (/clock NSUBS + CLOCK_EXTRA: a node with
+use_sim_time has its own /clock subscription besides the recorder's), prints MATCHED,
+publishes message i for i = 0 .. N-1 on each topic at RATE [Hz] (N = 0: without end), prints
+DONE, and spins until SIGINT. The message content is a function of (topic, i) below, which
+the tests use as truth.
 """
 
 import dataclasses
@@ -89,7 +91,7 @@ def plain(msg):
     return [plain(x) for x in msg]
 
 
-def _publisher_main(n: int, rate: float, nsubs: int) -> int:
+def _publisher_main(n: int, rate: float, nsubs: int, clock_extra: int) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import String
@@ -102,7 +104,8 @@ def _publisher_main(n: int, rate: float, nsubs: int) -> int:
     foreign = node.create_publisher(String, FOREIGN, 10)
     try:
         deadline = time.monotonic() + 60.0
-        while any(p.get_subscription_count() < nsubs for p in pubs.values()):
+        need = {t: nsubs + (clock_extra if t == '/clock' else 0) for t in pubs}
+        while any(p.get_subscription_count() < need[t] for t, p in pubs.items()):
             if time.monotonic() > deadline:
                 print('publisher: subscribers did not match within 60 s', file=sys.stderr)
                 return 2
@@ -144,9 +147,11 @@ def _start_recorder(bag: Path, env: dict, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _start_publisher(env: dict, n: int, rate: float, nsubs: int) -> subprocess.Popen:
+def _start_publisher(
+    env: dict, n: int, rate: float, nsubs: int, clock_extra: int = 0
+) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, __file__, 'pub', str(n), str(rate), str(nsubs)],
+        [sys.executable, __file__, 'pub', str(n), str(rate), str(nsubs), str(clock_extra)],
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -256,7 +261,8 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
     sim_bag = tmp_path / 'sim_bag'
     sim_recorder = _start_recorder(sim_bag, ros_env, '-p', 'use_sim_time:=true')
     listener = _Listener(ros_domain_id)
-    publisher = _start_publisher(ros_env, N, RATE, nsubs=3)  # 2 recorders and the listener
+    # 2 recorders and the listener; on /clock also the sim-time recorder's time source.
+    publisher = _start_publisher(ros_env, N, RATE, nsubs=3, clock_extra=1)
     try:
         _wait_line(publisher, 'MATCHED', 90)
         # The type hashes the publisher advertises over DDS: independent truth for the bag's.
@@ -415,7 +421,8 @@ def test_bad_parameter_exits_with_one_message(tmp_path, ros_env, params, message
 
 
 if __name__ == '__main__':
-    if len(sys.argv) == 5 and sys.argv[1] == 'pub':
-        sys.exit(_publisher_main(int(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])))
+    if len(sys.argv) == 6 and sys.argv[1] == 'pub':
+        n, rate, nsubs, extra = int(sys.argv[2]), float(sys.argv[3]), *map(int, sys.argv[4:])
+        sys.exit(_publisher_main(n, rate, nsubs, extra))
     print(__doc__, file=sys.stderr)
     sys.exit(2)
