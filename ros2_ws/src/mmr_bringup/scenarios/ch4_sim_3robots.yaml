@@ -5,7 +5,14 @@ description: Ch. 4 simulation trajectory with three robots on a ring, 30 % misma
 thesis: Ch. 4.5 (extension to N = 3)
 params: thesis_sim
 law: vdc
-gains: {vdc: ch4_sim, computed_torque: ch4_sim}
+# The Ch. 4 simulation gains without the internal-force velocity loop (K_f = 0): with three
+# robots on a ring the loop of (4.16) is unstable at K_f = 0.001; the feedforward of F_int^d in
+# (4.20) alone holds the internal force (docs/control.md).
+gains:
+  vdc: {K_B: 25.0, K_a: 15.0, K_o: 50.0, K_lambda: 5.0, rho_o: 0.7, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
+  computed_torque: ch4_sim
+# 500 Hz, as ch4_sim (docs/control.md).
+control_period: 0.002
 duration: 22.0
 robots: {layout: ring, count: 3, radius: 0.5, height: 0.0}
 trajectory: {type: sinusoid_y, start: [2.0, 0.5, 1.0, 0.0], goal: [5.0, 0.5, 1.0, 0.0], duration: 20.0, amplitude: 0.25, periods: 1}

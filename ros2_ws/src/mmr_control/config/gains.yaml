@@ -16,7 +16,7 @@ vdc:
     rho_o: 0.7       # (4.19) object adaptation gain
     rho_B: 0.8       # (4.21) rigid-body adaptation gain
     rho_a: 0.8       # (4.23) actuator adaptation gain
-    K_f: 0.002       # (4.16) internal-force gain [m/(N.s)] CHOSEN (not printed; tuned, docs/control.md)
+    K_f: 0.001       # (4.16) internal-force gain [m/(N.s)] CHOSEN (not printed; docs/control.md)
     lambda_f: 20.0   # (4.17) internal-force filter bandwidth [1/s] CHOSEN (not printed)
   # Ch. 4.6 (experiment, Mob_ETS): 2.5, 1.5, 5, 5, 0.7, 0.8, 0.8; sampling 0.015 s.
   ch4_exp:
@@ -27,7 +27,7 @@ vdc:
     rho_o: 0.7
     rho_B: 0.8
     rho_a: 0.8
-    K_f: 0.002       # CHOSEN
+    K_f: 0.001       # CHOSEN
     lambda_f: 20.0   # CHOSEN
 
 computed_torque:

@@ -205,12 +205,15 @@ class ObjectController:
         dV_d = np.concatenate(
             [Rt @ desired.ddx[:3] - np.cross(w, v_d), Rt @ dwd_world - np.cross(w, w_d)]
         )
-        # (4.15) e_o in {O}; its rate to first order: V_d - V (+ the frame's rotation on e_p).
+        # (4.15) e_o in {O} and its exact rate: d/dt R^T(p_d - p) = R^T ṗ_d - v - ω × e_p, and
+        # with R_e = R^T R_d, Ṙ_e = [w_d - w]× R_e, so d/dt log(R_e) = Jlog3(R_e) R_e^T (w_d - w).
         e_p = Rt @ (pd - p)
-        e_r = pin.log3(Rt @ Rd)
+        R_e = Rt @ Rd
+        e_r = pin.log3(R_e)
         self.e_o = np.concatenate([e_p, e_r])
-        de_o = V_d - V_o
-        de_o[:3] -= np.cross(w, e_p)
+        de_o = np.concatenate(
+            [v_d - V_o[:3] - np.cross(w, e_p), pin.Jlog3(R_e) @ R_e.T @ (w_d - w)]
+        )
         V_r = V_d + g.K_lambda * self.e_o  # (4.15), typo corrected
         dV_r = dV_d + g.K_lambda * de_o
         # (4.17) internal-force filters.

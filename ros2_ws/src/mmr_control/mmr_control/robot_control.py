@@ -202,8 +202,14 @@ class ComputedTorqueController(_Base):
         actual = self._grasp_error(q, ref.pose_desired)
         S = m.velocity_map(q)
         V = J @ state.qd
-        # Pose error in the grasp frame: e = [R^T (p_d - p); log(R^T R_d)].
-        e = pin.log6(actual.inverse() * ref.pose_desired).vector
+        # Pose error in the grasp frame: e = [R^T (p_d - p); log(R^T R_d)] (as the object level).
+        Rt = actual.rotation.T
+        e = np.concatenate(
+            [
+                Rt @ (ref.pose_desired.translation - actual.translation),
+                pin.log3(Rt @ ref.pose_desired.rotation),
+            ]
+        )
         dV = V_err = ref.twist_desired - V
         acc = ref.twist_desired_dot + self.K_d * V_err + self.K_p * e
         eta_dot = np.linalg.solve(J, acc - Jdot @ state.qd)

@@ -64,10 +64,14 @@ class ScenarioRobot:
     grasp : tuple of 6 floats
         ^oT_ic: the grasp frame {T_ic} in the object frame {O}, x y z [m] roll pitch yaw [rad].
         The grasp frame's x axis is the approach direction of the hand (docs/models.md).
+    heading : float or None
+        Platform heading φ [rad] in the world at the start; None: the direction of travel of
+        the trajectory's start (a nonholonomic platform drives along its heading).
     """
 
     name: str
     grasp: tuple[float, float, float, float, float, float]
+    heading: float | None = None
 
 
 @dataclass(frozen=True)
@@ -215,20 +219,64 @@ class Scenario:
             'gains': {self.law: self.gain_set if self.gain_set != 'inline' else dict(self.gains)},
             'duration': self.duration,
             'control_period': self.control_period,
-            'robots': [{'name': r.name, 'grasp': list(r.grasp)} for r in self.robots],
+            'robots': [
+                {'name': r.name, 'grasp': list(r.grasp)}
+                | ({} if r.heading is None else {'heading': r.heading})
+                for r in self.robots
+            ],
             'trajectory': copy.deepcopy(dict(self.trajectory_config)),
             'internal_force': copy.deepcopy(dict(self.internal_force)),
             'workspace': copy.deepcopy(dict(self.workspace)),
             'world': copy.deepcopy(dict(self.world)),
         }
 
+    def travel_heading(self) -> float:
+        """Direction [rad] in which the object starts to move (world xy), 0 if it does not."""
+        traj = self.trajectory()
+        # The first instant with a measurable velocity (point-to-point starts at rest).
+        for t in (1e-3, 1e-2, 0.1, 0.5, 1.0):
+            v = traj.sample(min(t, traj.duration)).dx[:2]
+            if math.hypot(*v) > 1e-9:
+                return math.atan2(v[1], v[0])
+        return 0.0
+
+    def start_headings(self) -> list[float]:
+        """Each robot's platform heading at the start [rad]: given, or backing along the travel.
+
+        The arm stands at d behind the driven axle (docs/models.md). With the grasp held, the
+        platform's heading is the one motion the grasp does not fix, and it behaves like the
+        heading of a unicycle steered by an off-axle point: stable when that point leads the
+        motion, unstable when it trails. Behind the axle it leads when the platform reverses, so
+        by default the platforms face away from the travel direction and back along it.
+        """
+        default = self.travel_heading() + math.pi
+        default = math.atan2(math.sin(default), math.cos(default))
+        return [default if r.heading is None else r.heading for r in self.robots]
+
     def world_dict(self) -> dict[str, Any]:
-        """The sim's world mapping (``mmr_sim`` ``WorldConfig.from_dict``) for this scenario."""
+        """The sim's world mapping (``mmr_sim`` ``WorldConfig.from_dict``) for this scenario.
+
+        Each robot starts at its grasp with its platform along its heading, the waist turned
+        towards the hand's approach direction (the initial guess of the grasp solver).
+        """
         world = copy.deepcopy(dict(self.world))
         world['params'] = self.params
         world['control_period'] = self.control_period
-        world['object'] = {'pose': self.object_start_pose()}
-        world['robots'] = [{'name': r.name, 'grasp': list(r.grasp)} for r in self.robots]
+        pose = self.object_start_pose()
+        world['object'] = {'pose': pose}
+        robots = []
+        for r, heading in zip(self.robots, self.start_headings(), strict=True):
+            approach = pose[5] + r.grasp[5]
+            waist = math.atan2(math.sin(approach - heading), math.cos(approach - heading))
+            robots.append(
+                {
+                    'name': r.name,
+                    'grasp': list(r.grasp),
+                    'heading': heading,
+                    'q_arm_guess': [waist, -0.78, 0.78, 0.0],
+                }
+            )
+        world['robots'] = robots
         return world
 
 
@@ -280,8 +328,10 @@ def _robots(spec: Any, count: int | None, fail) -> tuple[ScenarioRobot, ...]:
         raise fail(f'robots: a team needs at least 2 robots to carry the object, got {len(spec)}')
     team, seen = [], set()
     for i, r in enumerate(spec):
-        if not isinstance(r, Mapping) or set(r) - {'name', 'grasp'} or 'grasp' not in r:
-            raise fail(f'robots[{i}]: expected {{name, grasp: [x, y, z, roll, pitch, yaw]}}')
+        if not isinstance(r, Mapping) or set(r) - {'name', 'grasp', 'heading'} or 'grasp' not in r:
+            raise fail(
+                f'robots[{i}]: expected {{name, grasp: [x, y, z, roll, pitch, yaw], heading}}'
+            )
         name = str(r.get('name', f'mmr{i + 1}'))
         if name != f'mmr{i + 1}':
             raise fail(f'robots[{i}].name: robots are named mmr1..mmrN in order, got {name!r}')
@@ -293,7 +343,14 @@ def _robots(spec: Any, count: int | None, fail) -> tuple[ScenarioRobot, ...]:
             raise fail(
                 f'robots[{i}].grasp: expected 6 numbers x y z [m] roll pitch yaw [rad], got {g!r}'
             )
-        team.append(ScenarioRobot(name, tuple(float(v) for v in g)))
+        heading = r.get('heading')
+        if heading is not None and not _finite(heading):
+            raise fail(f'robots[{i}].heading: expected a number [rad], got {heading!r}')
+        team.append(
+            ScenarioRobot(
+                name, tuple(float(v) for v in g), None if heading is None else float(heading)
+            )
+        )
     grasp_points = [r.grasp[:3] for r in team]
     for i in range(len(team)):
         for j in range(i):

@@ -218,14 +218,6 @@ def test_twist_dot_is_the_derivative_with_pose_error_planar():
     assert np.linalg.norm(ctrl.e_o) > 0.1  # the error term is exercised
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason='object_control.step takes d/dt log(R^T R_d) = w_d - w (first order); exact is '
-    'Jlog3(R_e) R_e^T (w_d - w), R_e = R^T R_d: with K_lambda > 0, a 3-D orientation error e_r '
-    'and w != w_d, twist_required_dot is off by K_lambda (J_l^-1(e_r) - I)(w_d - w) '
-    '~ K_lambda |e_r||w_d - w| / 2 (0.04 rad/s^2 at 0.05 rad, 0.36 rad/s, K_lambda = 5), so '
-    'q̈_r of (4.18) is not the derivative of q̇_r',
-)
 def test_twist_dot_is_the_derivative_with_small_3d_orientation_error():
     s0 = _trajectory().sample(1.3)
     axis = np.array([1.0, 0.5, 0.2]) / np.linalg.norm([1.0, 0.5, 0.2])

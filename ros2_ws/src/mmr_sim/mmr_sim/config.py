@@ -30,6 +30,10 @@ class RobotConfig:
     q_arm_guess: tuple[float, ...] | None = None
     base: tuple[float, float, float] | None = None
     q_arm: tuple[float, ...] | None = None
+    #: With ``grasp``: the platform heading φ [rad] in the world to solve for (None: the
+    #: solution nearest ``q_arm_guess``). A nonholonomic platform can only drive along its
+    #: heading, so a robot that must follow the object should face the direction of travel.
+    heading: float | None = None
 
 
 @dataclass(frozen=True)
@@ -160,7 +164,7 @@ class WorldConfig:
             key = f'robots[{i}]'
             if not isinstance(r, Mapping):
                 raise ValueError(f'{key}: expected a mapping')
-            _no_unknown(r, {'name', 'grasp', 'q_arm_guess', 'base', 'q_arm'}, key)
+            _no_unknown(r, {'name', 'grasp', 'q_arm_guess', 'heading', 'base', 'q_arm'}, key)
             name = r.get('name', f'mmr{i + 1}')
             if not isinstance(name, str) or not name.isidentifier():
                 raise ValueError(f'{key}.name: {name!r} is not a valid ROS name component')
@@ -178,7 +182,12 @@ class WorldConfig:
                 raise ValueError(f'{key}: needs "grasp" (^oT_ic) or both "base" and "q_arm"')
             if grasp is not None and object_pose is None:
                 raise ValueError(f'{key}.grasp: a grasp needs an object (key "object")')
-            robots.append(RobotConfig(name, grasp, guess, base, q_arm))
+            heading = r.get('heading')
+            if heading is not None:
+                if grasp is None:
+                    raise ValueError(f'{key}.heading: only with "grasp" (it is solved for)')
+                heading = _float(heading, f'{key}.heading')
+            robots.append(RobotConfig(name, grasp, guess, base, q_arm, heading))
 
         limits = d.get('torque_limits', {}) or {}
         if not isinstance(limits, Mapping):

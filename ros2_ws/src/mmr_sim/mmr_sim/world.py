@@ -364,7 +364,9 @@ class SimWorld:
             self._model = MMRModel.from_parameter_set(self.config.params)
         guess = rc.q_arm_guess if rc.q_arm_guess is not None else DEFAULT_Q_ARM_GUESS
         try:
-            base, q_arm = self._model.solve_grasp_configuration(pin.SE3(T_wg), np.array(guess))
+            base, q_arm = self._model.solve_grasp_configuration(
+                pin.SE3(T_wg), np.array(guess), heading=rc.heading
+            )
         except ValueError as e:
             raise ValueError(f'robots[{rc.name}].grasp: {e}') from e
         return tuple(float(v) for v in base), tuple(float(v) for v in q_arm)
