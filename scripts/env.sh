@@ -39,6 +39,8 @@ if [ "${1:-}" != "--no-workspace" ]; then
       # shellcheck disable=SC1091
       source "$MMR_ROOT/ros2_ws/install/local_setup.bash"
     fi
+    # The `mmr` command (ros2 run mmr_bringup mmr ... on a full ROS 2 install).
+    case ":$PATH:" in *":$MMR_ROOT/ros2_ws/install/mmr_bringup/lib/mmr_bringup:"*) ;; *) export PATH="$MMR_ROOT/ros2_ws/install/mmr_bringup/lib/mmr_bringup:$PATH" ;; esac
   elif [ -z "${MMR_ENV_QUIET:-}" ]; then
     echo "mmr: ros2_ws is not built yet: run scripts/setup.sh (or make setup)." >&2
   fi

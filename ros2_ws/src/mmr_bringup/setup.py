@@ -27,6 +27,7 @@ setup(
         # An executable appears here when its node works (no placeholders).
         'console_scripts': [
             'recorder = mmr_bringup.recorder_node:main',
+            'mmr = mmr_bringup.cli:main',
         ],
     },
 )

@@ -191,7 +191,13 @@ def run(args: argparse.Namespace) -> int:
         'coordinator': {'trigger': trigger, 'auto_start': False},
         'controller': {'trigger': trigger},
     }
-    specs = node_specs(scenario, scenario_file, backend=args.backend)
+    bag = None if args.no_record else out / 'bag'
+    if bag is not None and bag.exists():
+        print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
+        return 2
+    specs = node_specs(
+        scenario, scenario_file, backend=args.backend, bag=bag, hw_config=args.hw_config
+    )
 
     import threading
 
@@ -213,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
     failure: str | None = None
     graph = None
     rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    monitor = RunMonitor(scenario)
+    monitor = RunMonitor(scenario, recording=bag is not None)
     executor = SingleThreadedExecutor()
     executor.add_node(monitor)
     # The monitor keeps up with every message in a thread of its own; this thread supervises.
@@ -300,7 +306,8 @@ def run(args: argparse.Namespace) -> int:
         )
         (out / 'metrics.json').write_text(json.dumps(_jsonable(metrics), indent=2) + '\n')
         print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
-        print(f'\n  outputs: {out}/ (metrics.json, scenario.yaml, logs/)')
+        outputs = 'metrics.json, scenario.yaml, logs/' + ('' if bag is None else ', bag/')
+        print(f'\n  outputs: {out}/ ({outputs})')
     except (RuntimeError, ValueError) as exc:
         print(f'mmr run: no metrics: {exc}', file=sys.stderr)
         result = result or 1
@@ -347,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
     p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')
+    p_run.add_argument('--no-record', action='store_true', help='do not record a bag')
+    p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
     p_run.set_defaults(func=run)
     p_list = sub.add_parser('list', help='list the shipped scenarios')
     p_list.set_defaults(func=list_scenarios)

@@ -79,7 +79,13 @@ def write_effective_scenario(scenario: Scenario, out_dir: Path) -> Path:
     return path
 
 
-def node_specs(scenario: Scenario, scenario_file: Path, backend: str = 'sim') -> list[NodeSpec]:
+def node_specs(
+    scenario: Scenario,
+    scenario_file: Path,
+    backend: str = 'sim',
+    bag: Path | None = None,
+    hw_config: Path | None = None,
+) -> list[NodeSpec]:
     """The nodes of a run: the backend, the coordinator and one controller per robot.
 
     Parameters
@@ -90,6 +96,10 @@ def node_specs(scenario: Scenario, scenario_file: Path, backend: str = 'sim') ->
         The file every node loads (``write_effective_scenario``).
     backend : {'sim', 'hw'}
         PyBullet simulation, or the lab hardware node.
+    bag : Path, optional
+        Record every mmr topic into this rosbag2 folder (the ``recorder`` node); None: no bag.
+    hw_config : Path, optional
+        The hardware YAML of the ``hw`` node (ports, ids, directions; docs/hw.md).
     """
     if backend not in BACKENDS:
         raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
@@ -100,7 +110,10 @@ def node_specs(scenario: Scenario, scenario_file: Path, backend: str = 'sim') ->
     if backend == 'sim':
         specs.append(NodeSpec('mmr_sim', 'sim', 'sim', '/', {'scenario_file': scenario_file}))
     else:
-        specs.append(NodeSpec('mmr_hw', 'hw', 'hw', '/', {'scenario_file': scenario_file}))
+        hw = {'scenario_file': scenario_file}
+        if hw_config is not None:
+            hw['config_file'] = str(Path(hw_config).resolve())
+        specs.append(NodeSpec('mmr_hw', 'hw', 'hw', '/', hw))
     specs.append(NodeSpec('mmr_control', 'coordinator', 'coordinator', '/', dict(common)))
     for robot in scenario.robots:
         specs.append(
@@ -110,6 +123,16 @@ def node_specs(scenario: Scenario, scenario_file: Path, backend: str = 'sim') ->
                 'controller',
                 f'/{robot.name}',
                 dict(common, robot=robot.name),
+            )
+        )
+    if bag is not None:
+        specs.append(
+            NodeSpec(
+                'mmr_bringup',
+                'recorder',
+                'recorder',
+                '/',
+                {'output': str(Path(bag).resolve()), 'use_sim_time': backend == 'sim'},
             )
         )
     return specs

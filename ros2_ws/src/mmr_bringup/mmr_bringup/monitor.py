@@ -77,8 +77,9 @@ class _Series:
 class RunMonitor(Node):
     """Subscribes to a run's topics and keeps what the metrics need."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, recording: bool = False) -> None:
         super().__init__('mmr_run_monitor')
+        self.recording = recording
         self.scenario = scenario
         self.robots = scenario.robot_names
         self.grasp = Grasp(
@@ -122,6 +123,13 @@ class RunMonitor(Node):
         for r in self.robots:
             topics += [f'/{r}/ee_wrench', f'/{r}/controller_state']
         if any(self.count_publishers(t) == 0 for t in topics):
+            return False
+        # The recorder subscribes to what it discovers; it is there when it listens to the
+        # object topics beside this watcher (and the coordinator, for the state).
+        if self.recording and (
+            self.count_subscribers('/object/reference') < 2
+            or self.count_subscribers('/object/state') < 3
+        ):
             return False
         if self._ready_since is None:
             self._ready_since = time.monotonic()
