@@ -6,7 +6,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 90) + 101 )))
 
-.PHONY: setup build test lint format clean
+.PHONY: setup build test lint format clean demo
 
 setup:  ## create .venv, fix the wheels' CMake paths, colcon build (idempotent)
 	bash scripts/setup.sh
@@ -21,6 +21,9 @@ format: setup
 
 test: setup lint  ## setup if needed, build, lint, the whole test suite
 	$(ENV) python -m pytest
+
+demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics table and outputs
+	$(ENV) mmr run ch4_sim --out runs/demo-$$(date +%Y%m%d-%H%M%S)
 
 clean:  ## remove build outputs (keeps .venv)
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -14,10 +14,42 @@ import yaml
 
 from mmr_control.scenario import Scenario
 
-__all__ = ['BACKENDS', 'NodeSpec', 'node_specs', 'write_effective_scenario', 'scenario_path']
+__all__ = [
+    'BACKENDS',
+    'STARTUP_TIMEOUT',
+    'NodeSpec',
+    'node_specs',
+    'run_parameters',
+    'write_effective_scenario',
+    'scenario_path',
+]
 
 #: The two interchangeable robot backends (same topics, DESIGN.md "The graph").
 BACKENDS = ('sim', 'hw')
+#: Wall seconds the graph may take to come up (the sim holds step 0 that long) [s].
+STARTUP_TIMEOUT = 60.0
+
+
+def run_parameters(
+    backend: str = 'sim', realtime: bool = False, gui: bool = False, auto_start: bool = True
+) -> dict[str, dict[str, Any]]:
+    """Per-executable parameters of a run's mode, added to :func:`node_specs`' ones.
+
+    Lockstep simulation pairs every message by its step; real time (``realtime`` or the
+    hardware) runs the coordinator and the controllers on timers on the latest inputs.
+    ``auto_start`` False leaves the trajectory's start to a ``/coordinator/start`` call (what
+    ``mmr run`` does once its watcher and the recorder are connected).
+    """
+    trigger = 'timer' if (realtime or backend == 'hw') else 'lockstep'
+    return {
+        'sim': {
+            'mode': 'realtime' if realtime else 'lockstep',
+            'gui': gui,
+            'startup_timeout': STARTUP_TIMEOUT,
+        },
+        'coordinator': {'trigger': trigger, 'auto_start': auto_start},
+        'controller': {'trigger': trigger},
+    }
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,157 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Closed loop in simulation (lockstep): the Ch. 4 scenario with 30 % mismatch, VDC vs computed
+torque, three robots, and bad input stopping at start-up.
+
+Each run is the real graph — sim, coordinator, one controller per robot, recorder — started by
+``mmr run`` as separate processes over DDS in the test's own domain.
+"""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.system
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
+
+
+def _mmr(args: list[str], env: dict, timeout: float = 900) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, '-m', 'mmr_bringup.cli', *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def _leftovers(marker: str) -> list[str]:
+    out = subprocess.run(['pgrep', '-af', marker], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if 'pgrep' not in line]
+
+
+@pytest.fixture(scope='module')
+def ch4_runs(tmp_path_factory, request):
+    """Full Ch. 4 simulation runs (22 s of sim time) with VDC (recorded) and computed torque."""
+    import os
+    import random
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    runs = {}
+    for law, extra in (('vdc', []), ('computed_torque', ['--no-record'])):
+        out = tmp_path_factory.mktemp(law) / 'run'
+        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
+        proc = _mmr(['run', 'ch4_sim', '--law', law, '--out', str(out), *extra], env)
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        assert not _leftovers(str(out)), 'processes left running after the run'
+        runs[law] = (out, json.loads((out / 'metrics.json').read_text()), proc.stdout)
+    return runs
+
+
+def test_vdc_tracks_the_ch4_trajectory_under_mismatch(ch4_runs):
+    out, m, stdout = ch4_runs['vdc']
+    # Acceptance: RMS after 2 s below 10 mm and 0.02 rad (goal reported: < 2 mm, < 0.005 rad).
+    assert m['position_rms_m'] < 0.010, m
+    assert m['orientation_rms_rad'] < 0.02, m
+    assert m['complete'] and all(code == 0 for code in m['exit_codes'].values()), m
+    # The whole trajectory was run: 22 s at 2 ms, every period paired.
+    assert m['duration_s'] == pytest.approx(22.0, abs=0.05)
+    assert m['missed_commands_sim'] == 0
+    # The grasp held (rigid constraint stretch) and the internal force stayed bounded.
+    assert m['grasp_error_max_m'] < 1e-3
+    assert m['internal_force_rms_n'] < 20.0
+    # The error shrinks: the last fifth (object at rest at the goal) is below the first.
+    assert m['position_rms_last_m'] < m['position_rms_first_m'], m
+    assert 'object position RMS' in stdout
+
+
+def test_vdc_beats_computed_torque_with_the_same_mismatch(ch4_runs):
+    vdc = ch4_runs['vdc'][1]
+    ct = ch4_runs['computed_torque'][1]
+    # Thesis Fig. 4.15: the adaptive coordinated law tracks better than computed torque.
+    assert vdc['position_rms_m'] < ct['position_rms_m'], (vdc, ct)
+
+
+def test_estimates_stay_bounded(ch4_runs):
+    from rosbags.highlevel import AnyReader
+
+    out = ch4_runs['vdc'][0]
+    with AnyReader([out / 'bag']) as reader:
+        conns = [c for c in reader.connections if c.topic == '/mmr1/controller_state']
+        thetas = [
+            np.array(reader.deserialize(raw, c.msgtype).theta_hat)
+            for c, _, raw in reader.messages(connections=conns)
+        ]
+    assert len(thetas) > 10_000  # 22 s at 500 Hz, all recorded
+    th = np.array(thetas)
+    assert np.all(np.isfinite(th))
+    # Bounded: no estimate wanders more than 10 units (kg, kg·m, kg·m², N·m·s) from its start.
+    assert np.abs(th - th[0]).max() < 10.0
+    # And the estimates moved: the adaptation is on.
+    assert np.abs(th[-1] - th[0]).max() > 1e-4
+
+
+def test_three_robots_by_changing_only_the_scenario(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    proc = _mmr(['run', 'ch4_sim_3robots', '--duration', '6', '--no-record', '--out', str(out)],
+                ros_env)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['robots'] == 3
+    assert set(m['deadline_misses_controllers']) == {'mmr1', 'mmr2', 'mmr3'}
+    assert m['position_rms_m'] < 0.010, m
+    assert m['grasp_error_max_m'] < 1e-3
+
+
+def _scenario_with(tmp_path: pathlib.Path, **changes) -> pathlib.Path:
+    d = yaml.safe_load((SCENARIOS / 'ch4_sim.yaml').read_text())
+    for key, value in changes.items():
+        if value is None:
+            d.pop(key)
+        else:
+            d[key] = value
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(d))
+    return path
+
+
+@pytest.mark.parametrize(
+    ('changes', 'args', 'message'),
+    [
+        ({'law': 'pid'}, [], "law: unknown control law 'pid'"),
+        ({'gains': None}, [], "missing key 'gains'"),
+        ({}, ['--robots', '3'], '--robots 3 asked, but this scenario lists 2 robots'),
+        (
+            {'robots': [{'name': 'mmr1', 'grasp': [0, -0.5, 0, 0, 0, 1.57]}]},
+            [],
+            'at least 2 robots',
+        ),
+        ({'workspace': {'x': [0.0, 4.0]}}, [], 'the object trajectory leaves the workspace'),
+    ],
+)
+def test_bad_input_stops_at_start_up_with_one_message(tmp_path, ros_env, changes, args, message):
+    out = tmp_path / 'run'
+    proc = _mmr(['run', str(_scenario_with(tmp_path, **changes)), '--out', str(out), *args],
+                ros_env, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert not out.exists()  # nothing was started, nothing written
+    assert not _leftovers(str(out))
+
+
+def test_a_node_failing_at_start_up_stops_the_whole_graph(tmp_path, ros_env):
+    # The hw backend without its hardware configuration cannot start: mmr run must say which
+    # node failed and why, and stop the others.
+    out = tmp_path / 'run'
+    proc = _mmr(['run', 'ch4_exp', '--backend', 'hw', '--no-record', '--out', str(out)], ros_env,
+                timeout=180)
+    assert proc.returncode == 1
+    assert 'hw exited with code' in proc.stderr, proc.stderr
+    assert not _leftovers(str(out))
