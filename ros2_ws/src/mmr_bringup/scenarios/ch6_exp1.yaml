@@ -6,10 +6,13 @@ description: Ch. 6 experiment 1, straight x-y-z displacement
 thesis: Ch. 6.4, Figs. 6.6-6.7
 params: mob_ets
 law: vdc
-gains: {vdc: ch4_exp, computed_torque: ch4_exp}
+# Simulated Mob_ETS: the mob_ets_sim gain set (docs/control.md); on the robots use ch4_exp.
+gains: {vdc: mob_ets_sim, computed_torque: ch4_exp}
 duration: 42.0
+# The travel is mostly along y here: the hands grasp the +-x faces so that, with the platforms
+# backing along the travel, the waists stay inside the MX-64T range (+-2.6 rad).
 robots:
-  - {name: mmr1, grasp: [0.0, -0.2, 0.0, 0.0, 0.0, 1.5707963267948966]}
-  - {name: mmr2, grasp: [0.0, 0.2, 0.0, 0.0, 0.0, -1.5707963267948966]}
+  - {name: mmr1, grasp: [-0.15, 0.0, 0.0, 0.0, 0.0, 0.0]}
+  - {name: mmr2, grasp: [0.15, 0.0, 0.0, 0.0, 0.0, 3.141592653589793]}
 trajectory: {type: point_to_point, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, 5.0, 0.47, 0.0], duration: 40.0}
 workspace: {x: [-1.0, 4.0], y: [-1.0, 6.0], z: [0.3, 0.6]}

@@ -2,7 +2,7 @@
 # x_od' = [cos(sin t + pi/2), sin(sin t + pi/2), 0, cos t + 0.01 cos t], lambda_Id = [5, 0, 0].
 # Start pose and the 12 s duration CHOSEN (not printed).
 name: ch7_sim
-description: Ch. 7 simulation, velocity-defined trajectory
+description: Ch. 7 simulation, velocity-defined trajectory (not yet stable with vdc, docs/control.md)
 thesis: Ch. 7.4, Figs. 7.3-7.8
 params: thesis_sim
 law: vdc

@@ -29,6 +29,21 @@ vdc:
     rho_a: 0.8
     K_f: 0.001       # CHOSEN
     lambda_f: 20.0   # CHOSEN
+  # The lab robot's parameter set in simulation: the Ch. 4.6 set with K_B, K_a and K_o / 10.
+  # CHOSEN: the simulated Mob_ETS has 0.1-0.3 kg links with inertias of 1e-4 kg.m^2 and no
+  # rotor inertia (the MX-64T's geared rotor is not in the URDF), so the printed K_B = 2.5 makes
+  # the sampled per-link loops diverge at 5 ms (measured; docs/control.md). On the robots, whose
+  # geared motors add inertia, use ch4_exp.
+  mob_ets_sim:
+    K_B: 0.25
+    K_a: 0.15
+    K_o: 0.5
+    K_lambda: 5.0
+    rho_o: 0.7
+    rho_B: 0.8
+    rho_a: 0.8
+    K_f: 0.0         # the (4.16) loop diverges here at K_f = 0.001 (ch5_exp, measured); the
+    lambda_f: 20.0   # feedforward of (4.20) holds lambda_Id = [1, 0, 0] (1.9 N of 2 N)
 
 computed_torque:
   # The baseline of Ch. 4.6 / 6.4: the thesis prints no gains for it. CHOSEN so that its
