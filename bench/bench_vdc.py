@@ -45,7 +45,9 @@ def main() -> None:
         K_a = np.full(6, 5.0)
         F_e = rng.normal(size=6)
 
-        def one_vdc(q=q, qd=qd, qdr=qdr, qddr=qddr, theta=theta, K=K, ta=theta_a, F_e=F_e):
+        def one_vdc(
+            q=q, qd=qd, qdr=qdr, qddr=qddr, theta=theta, K=K, ta=theta_a, K_a=K_a, F_e=F_e, vdc=vdc
+        ):
             vdc.evaluate(q, qd, qdr, qddr, theta, K, ta, K_a, grasp_wrench=F_e)
 
         data = mm.model.createData()
@@ -53,10 +55,10 @@ def main() -> None:
         S = mm.velocity_map(pq)
         v, a = S @ qd, S @ qddr
 
-        def one_rnea(pq=pq, v=v, a=a):
+        def one_rnea(pq=pq, v=v, a=a, mm=mm, data=data):
             pin.rnea(mm.model, data, pq, v, a)
 
-        def one_rnea_reduced(pq=pq, v=v, a=a):
+        def one_rnea_reduced(pq=pq, v=v, a=a, mm=mm, data=data, S=S):
             S.T @ pin.rnea(mm.model, data, pq, v, a)
 
         t_vdc = _median_us(one_vdc)
