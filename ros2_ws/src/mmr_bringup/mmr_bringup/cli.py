@@ -33,6 +33,8 @@ from mmr_bringup.graph import (
     write_effective_scenario,
 )
 from mmr_bringup.metrics import summary_table
+from mmr_bringup.report import add_arguments as add_report_arguments
+from mmr_bringup.report import report_run, run_report
 from mmr_bringup.scenarios import shipped_scenarios
 from mmr_control.scenario import LAWS, Scenario, ScenarioError
 
@@ -314,6 +316,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         monitor.destroy_node()
         rclpy.try_shutdown()
+    if getattr(args, 'report', False) and (out / 'metrics.json').exists():
+        result = report_run(out) or result
     return result
 
 
@@ -356,9 +360,13 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')
     p_run.add_argument('--no-record', action='store_true', help='do not record a bag')
     p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
+    p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
     p_run.set_defaults(func=run)
     p_list = sub.add_parser('list', help='list the shipped scenarios')
     p_list.set_defaults(func=list_scenarios)
+    p_report = sub.add_parser('report', help='figures and report.md of recorded runs')
+    add_report_arguments(p_report)
+    p_report.set_defaults(func=run_report)
     args = parser.parse_args(argv)
     if getattr(args, 'robots', None) is not None and args.robots < 2:
         parser.error('--robots: a team needs at least 2 robots')

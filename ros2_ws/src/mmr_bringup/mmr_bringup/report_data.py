@@ -1,0 +1,666 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Time series and metrics of a recorded run, read from its rosbag2 bag (pure: no rclpy).
+
+``mmr report`` (:mod:`mmr_bringup.report`) draws figures from what this module extracts:
+
+* object pose, desired (``/object/reference``) and actual (``/object/state``), paired by header
+  stamp; the time axis starts at the first paired stamp (as ``metrics.json``);
+* internal forces: measured ``F_int = Ω ^oU_Tc ^TcF`` (4.8) from the ``/mmr<i>/ee_wrench`` of every
+  robot at one stamp, with :class:`mmr_control.grasp.Grasp` built from the scenario's grasp
+  placements, and desired ``F_int^d`` from ``/object/reference.internal_force_desired``;
+* per robot: joint torques (``effort_command``), the law's signals and θ̂ (``controller_state``,
+  names from the messages that carry them), deadline misses;
+* ``/sim/status``: grasp error and real-time factor.
+
+The metrics (:func:`run_metrics`) are those of ``mmr_bringup/monitor.py`` (``metrics.json``),
+computed here from the bag with the same pure functions (:func:`~mmr_bringup.metrics.
+tracking_metrics`), so the two can be compared (:func:`compare_metrics`).
+
+Duplicate stamps on one topic (the sim publishes its state before the trajectory starts, all at
+stamp 0): the last message of a stamp is kept, as the monitor's stamp-keyed dictionaries do.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from mmr_bringup.metrics import tracking_metrics
+from mmr_control.grasp import Grasp
+from mmr_control.scenario import Scenario, ScenarioError
+
+__all__ = [
+    'METRIC_TOLERANCES',
+    'ReportError',
+    'RobotSeries',
+    'RunData',
+    'compare_metrics',
+    'find_bag',
+    'grasp_from_scenario',
+    'group_names',
+    'quat_to_matrix',
+    'read_run',
+    'run_metrics',
+    'stderr_progress',
+]
+
+#: Topics the report reads (the rest of the bag is skipped without deserialising it).
+_ROBOT_TOPIC = re.compile(r'^/(mmr[0-9]+)/(ee_wrench|effort_command|controller_state)$')
+_OBJECT_TOPICS = ('/object/reference', '/object/state', '/sim/status')
+
+#: Relative tolerance per metric when comparing the bag's metrics with metrics.json [-]. The
+#: tracking metrics are the same computation on the same messages (equal unless one of the two
+#: listeners lost best-effort messages); the real-time factor of metrics.json is sim time over
+#: wall time seen by the monitor, while the bag (stamped in sim time) only has the sim's own
+#: per-status-period values, hence the loose tolerance.
+METRIC_TOLERANCES: dict[str, float] = {
+    'position_rms_m': 1e-6,
+    'position_max_m': 1e-6,
+    'orientation_rms_rad': 1e-6,
+    'internal_force_rms_n': 1e-6,
+    'grasp_error_max_m': 1e-6,
+    'deadline_misses': 0.0,
+    'real_time_factor': 0.1,
+}
+
+
+class ReportError(RuntimeError):
+    """Input the report cannot use; the message names the path and says why, in one sentence."""
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions.
+
+    Parameters
+    ----------
+    q : (T, 4) ndarray
+        Quaternions ``(x, y, z, w)`` [-] (ROS order); normalised here.
+
+    Returns
+    -------
+    (T, 3, 3) ndarray
+        ``^wR_o`` per sample.
+    """
+    q = np.asarray(q, dtype=float).reshape(-1, 4)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    R = np.empty((q.shape[0], 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def grasp_from_scenario(scenario: Scenario) -> Grasp:
+    """The :class:`~mmr_control.grasp.Grasp` of a scenario's grasp placements.
+
+    Each robot's ``grasp`` is ``^oT_ic`` as x y z [m] roll pitch yaw [rad]; the rotation is
+    ``pinocchio.rpy.rpyToMatrix(roll, pitch, yaw)`` (= R_z(yaw) R_y(pitch) R_x(roll)).
+    """
+    import pinocchio as pin
+
+    return Grasp(
+        [
+            (pin.rpy.rpyToMatrix(*map(float, r.grasp[3:])), np.array(r.grasp[:3]))
+            for r in scenario.robots
+        ]
+    )
+
+
+def find_bag(path: str | Path) -> tuple[Path, Path | None]:
+    """Where the bag of an input is, and the run folder it belongs to.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run folder (``mmr run --out DIR``: ``DIR/bag/``), a bag directory (``metadata.yaml``
+        or ``*.mcap`` inside) or a ``.mcap`` file of one.
+
+    Returns
+    -------
+    bag : Path
+        The bag directory.
+    run_dir : Path or None
+        The folder holding ``scenario.yaml``/``metrics.json`` next to the bag, if there is one.
+
+    Raises
+    ------
+    ReportError
+        No bag at ``path``.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise ReportError(f'{p}: no such file or directory')
+    if p.is_file() and p.suffix == '.mcap':
+        p = p.parent
+    if p.is_dir() and (p / 'bag').is_dir():
+        bag = p / 'bag'
+    elif p.is_dir() and ((p / 'metadata.yaml').is_file() or any(p.glob('*.mcap'))):
+        bag = p
+    else:
+        raise ReportError(
+            f'{p}: no bag found (expected a run folder with bag/ inside, as written by '
+            f'mmr run --out, or a rosbag2 bag directory)'
+        )
+    if not (bag / 'metadata.yaml').is_file():
+        raise ReportError(
+            f'{bag}: bag has no metadata.yaml (the recorder was killed?): recover it first with '
+            f'python -m mmr_bringup.recorder recover {bag}'
+        )
+    parent = bag.parent
+    run_dir = (
+        parent
+        if (parent / 'scenario.yaml').is_file() or (parent / 'metrics.json').is_file()
+        else None
+    )
+    return bag, run_dir
+
+
+@dataclass
+class RobotSeries:
+    """What one robot's controller did during a run.
+
+    Attributes
+    ----------
+    name : str
+        Namespace, e.g. ``mmr1``.
+    law : str
+        Law named in ``controller_state`` ('' if none was recorded).
+    effort_t : (K,) ndarray
+        Stamps of ``effort_command`` [s] on the run's time axis.
+    effort : (K, n) ndarray
+        Joint torques [N·m], columns named by ``effort_names``.
+    signal_t, signals, signal_names
+        The law's signals ``controller_state.signals`` (e.g. V^r − V per body for VDC,
+        [m/s], [rad/s]), (K, s).
+    theta_t, theta, theta_names
+        θ̂ per sample (K, p), named ``<body>/<parameter>``.
+    deadline_misses : int or None
+        The last ``deadline_misses`` the controller published [-].
+    """
+
+    name: str
+    law: str = ''
+    effort_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    effort: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    effort_names: list[str] = field(default_factory=list)
+    signal_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    signals: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    signal_names: list[str] = field(default_factory=list)
+    theta_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    theta_names: list[str] = field(default_factory=list)
+    deadline_misses: int | None = None
+
+
+@dataclass
+class RunData:
+    """The time series of one recorded run (module docstring).
+
+    Attributes
+    ----------
+    label : str
+        ``<scenario> / <law>``, for legends and table headers.
+    bag : Path
+    run_dir : Path or None
+    scenario : Scenario or None
+        From ``scenario.yaml`` beside the bag (None if absent: no internal forces then).
+    metrics_json : dict or None
+        ``metrics.json`` beside the bag.
+    law : str
+    robots : tuple of str
+    t0_ns : int
+        First stamp with both a reference and a state [ns]; the time origin.
+    t : (T,) ndarray
+        Paired stamps [s] from ``t0_ns``.
+    p_des, p_act : (T, 3) ndarray
+        Object position, desired and actual, in the world frame [m].
+    R_des, R_act : (T, 3, 3) ndarray
+        Object orientation ^wR_o, desired and actual.
+    fint_mask : (T,) bool ndarray
+        Samples at which every robot's ``ee_wrench`` was recorded.
+    fint_meas, fint_des : (T, 6(N-1)) ndarray
+        Measured (4.8) and desired internal force [N, N·m]; NaN rows where ``fint_mask`` is
+        False. ``fint_des`` is zero where the reference carries none (as metrics.json).
+    contact_wrench : (T, 6N) ndarray
+        The recorded contact wrenches ``^TcF`` stacked by robot [N, N·m] (NaN where missing).
+    grasp : Grasp or None
+    sim_t : (S,) ndarray
+        ``/sim/status`` stamps [s] from ``t0_ns``.
+    grasp_error_max : (S,) ndarray
+        ``grasp_error_max`` per status [m].
+    rtf : (S,) ndarray
+        ``real_time_factor`` per status [-].
+    sim_missed : int
+        Commands the sim missed (last status, all robots) [-].
+    robot : dict of str to RobotSeries
+    counts : dict of str to int
+        Messages read per topic.
+    """
+
+    label: str
+    bag: Path
+    run_dir: Path | None
+    scenario: Scenario | None
+    metrics_json: dict | None
+    law: str
+    robots: tuple[str, ...]
+    t0_ns: int
+    t: np.ndarray
+    p_des: np.ndarray
+    p_act: np.ndarray
+    R_des: np.ndarray
+    R_act: np.ndarray
+    fint_mask: np.ndarray
+    fint_meas: np.ndarray
+    fint_des: np.ndarray
+    contact_wrench: np.ndarray
+    grasp: Grasp | None
+    sim_t: np.ndarray
+    grasp_error_max: np.ndarray
+    rtf: np.ndarray
+    sim_missed: int
+    robot: dict[str, RobotSeries]
+    counts: dict[str, int]
+
+    @property
+    def name(self) -> str:
+        """A file-name-safe form of :attr:`label`."""
+        return re.sub(r'[^A-Za-z0-9_.-]+', '_', self.label.replace(' / ', '_')).strip('_')
+
+
+def _stamp(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def _robot_key(name: str) -> int:
+    return int(name[3:])
+
+
+def _load_scenario(run_dir: Path | None) -> Scenario | None:
+    if run_dir is None or not (run_dir / 'scenario.yaml').is_file():
+        return None
+    try:
+        return Scenario.load(run_dir / 'scenario.yaml')
+    except ScenarioError as exc:
+        raise ReportError(f'{run_dir / "scenario.yaml"}: {exc}') from None
+
+
+def _load_metrics_json(run_dir: Path | None) -> dict | None:
+    import json
+
+    if run_dir is None or not (run_dir / 'metrics.json').is_file():
+        return None
+    try:
+        return json.loads((run_dir / 'metrics.json').read_text())
+    except (OSError, ValueError) as exc:
+        raise ReportError(f'{run_dir / "metrics.json"}: not readable JSON: {exc}') from None
+
+
+def _last_named(series: list[tuple[int, Any, Any]]) -> list[str]:
+    names: list[str] = []
+    for _, _, n in series:
+        if len(n):
+            names = list(n)
+    return names
+
+
+def _matrix(rows: list[np.ndarray]) -> np.ndarray:
+    """Stack equal-length rows (T, k); rows of another length (a layout change) are dropped."""
+    if not rows:
+        return np.zeros((0, 0))
+    k = len(rows[-1])
+    return np.array([r for r in rows if len(r) == k], dtype=float).reshape(-1, k)
+
+
+def read_run(
+    path: str | Path,
+    progress: Callable[[str], None] | None = None,
+) -> RunData:
+    """Read one run's bag (and ``scenario.yaml``/``metrics.json`` beside it).
+
+    Parameters
+    ----------
+    path : str or Path
+        Run folder or bag (:func:`find_bag`).
+    progress : callable, optional
+        Called with a one-line progress message (start and end of the bag).
+
+    Returns
+    -------
+    RunData
+
+    Raises
+    ------
+    ReportError
+        No bag, an unreadable bag, no ``/object/state`` or ``/object/reference`` in it, or no
+        stamp at which both were recorded.
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel.anyreader import AnyReaderError
+
+    bag, run_dir = find_bag(path)
+    scenario = _load_scenario(run_dir)
+    metrics_json = _load_metrics_json(run_dir)
+    started = time.monotonic()
+    ref: dict[int, tuple] = {}
+    state: dict[int, tuple] = {}
+    wrench: dict[str, dict[int, np.ndarray]] = {}
+    effort: dict[str, list] = {}
+    ctrl: dict[str, list] = {}
+    sim: list[tuple[int, float, float, int]] = []
+    counts: dict[str, int] = {}
+    try:
+        with AnyReader([bag]) as reader:
+            conns = [
+                c
+                for c in reader.connections
+                if c.topic in _OBJECT_TOPICS or _ROBOT_TOPIC.match(c.topic)
+            ]
+            topics = {c.topic for c in reader.connections}
+            for needed in ('/object/state', '/object/reference'):
+                if needed not in topics:
+                    raise ReportError(
+                        f'{bag}: the bag has no {needed} topic: the report needs the object\'s '
+                        f'desired and actual pose (topics in the bag: '
+                        f'{", ".join(sorted(topics)) or "none"})'
+                    )
+            total = sum(c.msgcount for c in conns)
+            if progress:
+                progress(f'reading {bag} ({total} messages of {len(conns)} topics)')
+            for conn, _, raw in reader.messages(connections=conns):
+                msg = reader.deserialize(raw, conn.msgtype)
+                topic = conn.topic
+                counts[topic] = counts.get(topic, 0) + 1
+                if topic == '/object/reference':
+                    p, o = msg.pose.position, msg.pose.orientation
+                    ref[_stamp(msg)] = (
+                        (p.x, p.y, p.z),
+                        (o.x, o.y, o.z, o.w),
+                        np.array(msg.internal_force_desired, dtype=float),
+                    )
+                elif topic == '/object/state':
+                    p, o = msg.pose.position, msg.pose.orientation
+                    state[_stamp(msg)] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+                elif topic == '/sim/status':
+                    sim.append(
+                        (
+                            _stamp(msg),
+                            float(msg.grasp_error_max),
+                            float(msg.real_time_factor),
+                            int(np.sum(msg.missed_commands)),
+                        )
+                    )
+                else:
+                    robot, kind = _ROBOT_TOPIC.match(topic).groups()
+                    if kind == 'ee_wrench':
+                        f, n = msg.wrench.force, msg.wrench.torque
+                        wrench.setdefault(robot, {})[_stamp(msg)] = np.array(
+                            [f.x, f.y, f.z, n.x, n.y, n.z]
+                        )
+                    elif kind == 'effort_command':
+                        effort.setdefault(robot, []).append(
+                            (_stamp(msg), np.array(msg.effort, dtype=float), list(msg.name))
+                        )
+                    else:
+                        ctrl.setdefault(robot, []).append(
+                            (
+                                _stamp(msg),
+                                msg.law,
+                                np.array(msg.signals, dtype=float),
+                                list(msg.signal_names),
+                                np.array(msg.theta_hat, dtype=float),
+                                list(msg.theta_names),
+                                int(msg.deadline_misses),
+                            )
+                        )
+    except AnyReaderError as exc:
+        raise ReportError(f'{bag}: cannot read the bag: {exc}') from None
+    stamps = sorted(set(ref) & set(state))
+    if not stamps:
+        raise ReportError(
+            f'{bag}: no /object/reference and /object/state messages with the same stamp '
+            f'({len(ref)} references, {len(state)} states)'
+        )
+    t0 = stamps[0]
+    t = (np.array(stamps, dtype=np.int64) - t0) * 1e-9
+    p_des = np.array([ref[s][0] for s in stamps], dtype=float)
+    p_act = np.array([state[s][0] for s in stamps], dtype=float)
+    R_des = quat_to_matrix(np.array([ref[s][1] for s in stamps]))
+    R_act = quat_to_matrix(np.array([state[s][1] for s in stamps]))
+
+    if scenario is not None:
+        robots = scenario.robot_names
+    else:
+        robots = tuple(sorted(set(wrench) | set(effort) | set(ctrl), key=_robot_key))
+    n = len(robots)
+    grasp = grasp_from_scenario(scenario) if scenario is not None and n >= 2 else None
+    k = 6 * max(n - 1, 0)
+    Fc = np.full((len(stamps), 6 * n), np.nan)
+    for i, r in enumerate(robots):
+        w = wrench.get(r, {})
+        for j, s in enumerate(stamps):
+            if s in w:
+                Fc[j, 6 * i : 6 * i + 6] = w[s]
+    mask = ~np.isnan(Fc).any(axis=1) if n else np.zeros(len(stamps), dtype=bool)
+    fint_meas = np.full((len(stamps), k), np.nan)
+    fint_des = np.full((len(stamps), k), np.nan)
+    if grasp is not None:
+        fint_meas[mask] = Fc[mask] @ (grasp.Omega @ grasp.U_oTc).T  # (4.8)
+        for j, s in enumerate(stamps):
+            if mask[j]:
+                d = ref[s][2]
+                fint_des[j] = d if d.size == k else 0.0
+    else:
+        mask = np.zeros(len(stamps), dtype=bool)
+
+    series: dict[str, RobotSeries] = {}
+    for r in robots:
+        rs = RobotSeries(r)
+        e = effort.get(r, [])
+        if e:
+            rs.effort_names = e[-1][2]
+            kept = [x for x in e if len(x[1]) == len(rs.effort_names)]
+            rs.effort_t = (np.array([x[0] for x in kept], dtype=np.int64) - t0) * 1e-9
+            rs.effort = _matrix([x[1] for x in kept])
+        c = ctrl.get(r, [])
+        if c:
+            rs.law = c[-1][1]
+            rs.deadline_misses = c[-1][6]
+            rs.signal_names = _last_named([(x[0], x[2], x[3]) for x in c])
+            rs.theta_names = _last_named([(x[0], x[4], x[5]) for x in c])
+            ns, nt = len(rs.signal_names), len(rs.theta_names)
+            sig = [x for x in c if len(x[2]) == ns]
+            th = [x for x in c if len(x[4]) == nt]
+            if ns:
+                rs.signal_t = (np.array([x[0] for x in sig], dtype=np.int64) - t0) * 1e-9
+                rs.signals = _matrix([x[2] for x in sig])
+            if nt:
+                rs.theta_t = (np.array([x[0] for x in th], dtype=np.int64) - t0) * 1e-9
+                rs.theta = _matrix([x[4] for x in th])
+        series[r] = rs
+
+    laws = {rs.law for rs in series.values() if rs.law}
+    law = scenario.law if scenario is not None else (laws.pop() if len(laws) == 1 else '?')
+    name = scenario.name if scenario is not None else bag.parent.name or bag.name
+    sim_arr = np.array(sim, dtype=float).reshape(-1, 4)
+    if progress:
+        progress(
+            f'read {bag}: {len(stamps)} paired object samples over {t[-1]:.2f} s in '
+            f'{time.monotonic() - started:.1f} s'
+        )
+    return RunData(
+        label=f'{name} / {law}',
+        bag=bag,
+        run_dir=run_dir,
+        scenario=scenario,
+        metrics_json=metrics_json,
+        law=law,
+        robots=robots,
+        t0_ns=t0,
+        t=t,
+        p_des=p_des,
+        p_act=p_act,
+        R_des=R_des,
+        R_act=R_act,
+        fint_mask=mask,
+        fint_meas=fint_meas,
+        fint_des=fint_des,
+        contact_wrench=Fc,
+        grasp=grasp,
+        sim_t=(sim_arr[:, 0] - t0) * 1e-9,
+        grasp_error_max=sim_arr[:, 1],
+        rtf=sim_arr[:, 2],
+        sim_missed=int(sim_arr[-1, 3]) if len(sim_arr) else 0,
+        robot=series,
+        counts=counts,
+    )
+
+
+def _sim_real_time_factor(sim_t: np.ndarray, rtf: np.ndarray) -> float:
+    """Sim time over wall time from the per-period RTF values of ``/sim/status`` [-].
+
+    Each status reports the RTF of the sim-time interval since the previous one, so the run's
+    RTF is ``Σ Δt_sim / Σ (Δt_sim / rtf)``.
+    """
+    ok = np.isfinite(rtf) & (rtf > 0)
+    if ok.sum() < 2:
+        return float(rtf[ok][0]) if ok.any() else float('nan')
+    t, r = sim_t[ok], rtf[ok]
+    dt = np.diff(t)
+    good = dt > 0
+    if not good.any():
+        return float(np.mean(r))
+    return float(dt[good].sum() / np.sum(dt[good] / r[1:][good]))
+
+
+def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
+    """The metrics of ``metrics.json``, from the bag.
+
+    Parameters
+    ----------
+    data : RunData
+    settle : float
+        Settling time [s]: samples with ``t < settle`` are left out.
+
+    Returns
+    -------
+    dict
+        Everything :func:`~mmr_bringup.metrics.tracking_metrics` returns, then
+        ``internal_force_rms_n`` — RMS over the kept samples of the Euclidean norm of the force
+        rows (3 per robot pair) of ``F_int^d − F_int`` [N] (NaN without a scenario);
+        ``grasp_error_max_m`` — largest ``/sim/status.grasp_error_max`` [m];
+        ``deadline_misses`` — the controllers' last ``deadline_misses`` summed, plus the sim's
+        missed commands [-]; ``real_time_factor`` [-] (:func:`_sim_real_time_factor`);
+        ``duration_s``; ``scenario``, ``law``, ``robots``.
+
+    Raises
+    ------
+    ReportError
+        The run is shorter than ``settle``.
+    """
+    try:
+        out: dict[str, Any] = tracking_metrics(
+            data.t, data.p_des, data.p_act, data.R_des, data.R_act, settle=settle
+        )
+    except ValueError as exc:
+        raise ReportError(f'{data.bag}: {exc}') from None
+    keep = data.fint_mask & (data.t >= settle)
+    if np.any(keep):
+        err = (data.fint_des - data.fint_meas)[keep]
+        forces = err.reshape(err.shape[0], -1, 6)[:, :, :3].reshape(err.shape[0], -1)
+        out['internal_force_rms_n'] = float(np.sqrt(np.mean(np.sum(forces**2, axis=1))))
+    else:
+        out['internal_force_rms_n'] = float('nan')
+    out['grasp_error_max_m'] = (
+        float(np.max(data.grasp_error_max)) if data.grasp_error_max.size else float('nan')
+    )
+    misses = [rs.deadline_misses for rs in data.robot.values() if rs.deadline_misses is not None]
+    out['deadline_misses'] = int(sum(misses)) + data.sim_missed
+    out['real_time_factor'] = _sim_real_time_factor(data.sim_t, data.rtf)
+    out['duration_s'] = float(data.t[-1])
+    out['scenario'] = data.scenario.name if data.scenario is not None else data.label
+    out['law'] = data.law
+    out['robots'] = len(data.robots)
+    return out
+
+
+def compare_metrics(
+    ours: Mapping[str, Any],
+    recorded: Mapping[str, Any] | None,
+    tolerances: Mapping[str, float] = METRIC_TOLERANCES,
+) -> list[tuple[str, float, float | None]]:
+    """The metrics that differ between the bag's and ``metrics.json``.
+
+    Parameters
+    ----------
+    ours : mapping
+        :func:`run_metrics`.
+    recorded : mapping or None
+        ``metrics.json`` (None: nothing to compare, empty list).
+    tolerances : mapping
+        Relative tolerance per key [-] (absolute 1e-12 on top); keys not listed are not compared.
+
+    Returns
+    -------
+    list of (key, ours, recorded)
+        One entry per metric outside its tolerance; ``recorded`` is None if metrics.json lacks
+        the key (or holds null, i.e. NaN, while ours is finite). Both NaN counts as equal.
+    """
+    if recorded is None:
+        return []
+    diffs = []
+    for key, rtol in tolerances.items():
+        a = ours.get(key)
+        b = recorded.get(key)
+        a = float('nan') if a is None else float(a)
+        if b is None:
+            if not math.isnan(a):
+                diffs.append((key, a, None))
+            continue
+        b = float(b)
+        if math.isnan(a) and math.isnan(b):
+            continue
+        if math.isnan(a) or math.isnan(b) or abs(a - b) > 1e-12 + rtol * abs(b):
+            diffs.append((key, a, b))
+    return diffs
+
+
+def stderr_progress(stream: TextIO | None = None) -> Callable[[str], None]:
+    """A progress callback writing ``report: <message>`` lines to ``stream`` (stderr)."""
+
+    def show(message: str) -> None:
+        out = stream if stream is not None else sys.stderr
+        out.write(f'report: {message}\n')
+        out.flush()
+
+    return show
+
+
+def group_names(names: Sequence[str]) -> list[tuple[str, list[int]]]:
+    """Group ``<body>/<entry>`` names by body, in first-seen order.
+
+    Returns
+    -------
+    list of (group, indices)
+        Names without a slash go into the group ''.
+    """
+    groups: dict[str, list[int]] = {}
+    for i, n in enumerate(names):
+        body = n.split('/', 1)[0] if '/' in n else ''
+        groups.setdefault(body, []).append(i)
+    return list(groups.items())
