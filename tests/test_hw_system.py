@@ -1,0 +1,213 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""``mmr run ch4_exp --backend hw``: the unchanged coordinator and controllers against the hw
+node, which drives emulated hardware on pseudo-terminals.
+
+Rig: one host XBee (one pty) with both robots' ATmega boards behind it (docs/hw_protocol.md:
+all robots share one channel), one MX-64T bus (one pty) per robot, each arm starting at the
+configuration that grasps the object at the trajectory start (so robot 1's forward kinematics
+must put the object there). The emulated arms carry no object: tracking is not the point.
+"""
+
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from mmr_control.model import MMRModel
+from mmr_control.qos import STATE, STATUS
+from mmr_control.scenario import Scenario
+from mmr_hw import dxl_protocol as dp
+from mmr_hw import mx64
+from mmr_hw.budget import budget
+from mmr_hw.emulators.base_board import BaseRadio
+from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.pty_device import PtyDevice
+from mmr_msgs.msg import ObjectState
+
+pytestmark = pytest.mark.system
+
+SCENARIO = 'ros2_ws/src/mmr_bringup/scenarios/ch4_exp.yaml'
+ADDRS = {'mmr1': 0x0013A20040000001, 'mmr2': 0x0013A20040000002}
+IDS = [1, 2, 3, 4]
+BASE_RATE = 20.0  # [Hz] per robot, the documented default
+DURATION = 3.0  # [s] of trajectory
+
+
+def _start_arms(scenario: Scenario) -> dict[str, np.ndarray]:
+    """Arm angles [rad] grasping the object at the start, per robot (the model's IK, from the
+    scenario's own start placement: the sim's)."""
+    model = MMRModel.from_parameter_set(scenario.params)
+    world = scenario.world_dict()
+    x, y, z, roll, pitch, yaw = world['object']['pose']
+    wMo = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
+    out = {}
+    for r in world['robots']:
+        g = r['grasp']
+        oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3]))
+        _, q_arm = model.solve_grasp_configuration(
+            wMo * oMg, np.array(r['q_arm_guess']), heading=r['heading']
+        )
+        out[r['name']] = q_arm
+    return out
+
+
+class Probe(Node):
+    def __init__(self, context) -> None:
+        super().__init__('hw_system_probe', context=context)
+        self.diag: list[DiagnosticArray] = []
+        self.obj: list[ObjectState] = []
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, STATUS)
+        self.create_subscription(ObjectState, '/object/state', self._on_obj, STATE)
+
+    def _on_obj(self, m: ObjectState) -> None:
+        if len(self.obj) < 50:  # the first ones: before the controllers move the arms
+            self.obj.append(m)
+
+
+def _values(arr: DiagnosticArray, name: str) -> dict[str, str]:
+    st = next(s for s in arr.status if s.name == name)
+    return {kv.key: kv.value for kv in st.values}
+
+
+def _goal_torque_writes(bus: MX64Bus) -> tuple[int, int]:
+    """SYNC_WRITEs of Goal Torque (71, 2 bytes) the emulated bus received, and how many carried a
+    non-zero torque (parsed from the emulator's instruction log)."""
+    n = nonzero = 0
+    for ins in list(bus.instructions):
+        if ins.inst != dp.SYNC_WRITE:
+            continue
+        addr, length, items = dp.parse_sync_write(ins.params)
+        if addr == mx64.GOAL_TORQUE[0] and length == 2:
+            n += 1
+            if any(int.from_bytes(d, 'little') & mx64.MAGNITUDE_MAX for d in items.values()):
+                nonzero += 1
+    return n, nonzero
+
+
+def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
+    scenario = Scenario.load(SCENARIO)
+    assert list(scenario.robot_names) == ['mmr1', 'mmr2']
+    arms = _start_arms(scenario)
+    radio = BaseRadio(list(ADDRS.values()), escaped=True)
+    # Servo angle = offset + direction * joint angle (docs/hw.md): offset pi, direction +1.
+    buses = {rn: MX64Bus(IDS, q0=[math.pi + q for q in arms[rn]]) for rn in ADDRS}
+    base_dev = PtyDevice(radio).start()
+    dxl_devs = {rn: PtyDevice(bus).start() for rn, bus in buses.items()}
+    cfg = {
+        'base_port': base_dev.port,  # both boards behind one host radio
+        'xbee_api_mode': 2,
+        'base_rate': BASE_RATE,
+        'diagnostics_rate': 2.0,
+        'servo_ids': IDS,
+        'robots': {
+            'mmr1': {'dynamixel_port': dxl_devs['mmr1'].port, 'base_address': '0x0013A20040000001'},
+            # An unquoted hex address reads as a YAML int: accepted too.
+            'mmr2': {'dynamixel_port': dxl_devs['mmr2'].port, 'base_address': ADDRS['mmr2']},
+        },
+    }
+    hw_yaml = tmp_path / 'hw.yaml'
+    hw_yaml.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / 'run'
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    probe = Probe(ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(probe)
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
+    try:
+        t0 = time.monotonic()
+        proc = subprocess.run(
+            [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_exp', '--backend', 'hw']
+            + ['--hw-config', str(hw_yaml), '--duration', str(DURATION), '--no-record']
+            + ['--out', str(out)],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
+        wall = time.monotonic() - t0
+    finally:
+        ex.shutdown()
+        spinner.join(timeout=5)
+        probe.destroy_node()
+        rclpy.shutdown(context=ctx)
+        base_dev.close()
+        for d in dxl_devs.values():
+            d.close()
+    logs = '\n'.join(f'--- {p.name}\n{p.read_text()[-3000:]}' for p in (out / 'logs').glob('*'))
+    assert proc.returncode == 0, f'{proc.stdout}\n{proc.stderr}\n{logs}'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    # Every node (hw, coordinator, both controllers) exited cleanly.
+    assert metrics['complete'] is True
+    codes = metrics['exit_codes']
+    assert len(codes) == 4 and set(codes.values()) == {0}, codes
+    # The controllers ran on the hardware inputs: their controller_state reached the watcher
+    # (deadline misses are counted per controller), and reference/state pairs were matched.
+    assert sorted(metrics['deadline_misses_controllers']) == ['mmr1', 'mmr2']
+    assert isinstance(metrics['deadline_misses'], int)
+    assert metrics['messages']['matched'] > 0
+    assert metrics['duration_s'] > 0.5 * DURATION
+
+    # The arms were driven: Goal Torque sync writes on both buses, non-zero ones among them (the
+    # controllers' torques; the watchdog alone writes zeros). 200 Hz bus cycle over > 3 s.
+    for rn, bus in buses.items():
+        n, nonzero = _goal_torque_writes(bus)
+        assert n > 200, f'{rn}: {n} Goal Torque writes'
+        assert nonzero > 50, f'{rn}: {nonzero} non-zero Goal Torque writes of {n}'
+    # Both platforms got enabled wheel commands through the shared radio.
+    for rn, addr in ADDRS.items():
+        cmds = radio.boards[addr].commands
+        assert any(c.enable for c in cmds), f'{rn}: no enabled WheelCommand'
+
+    # /object/state from robot 1's forward kinematics: at the start the arms hold the start
+    # configuration, so it is the trajectory's start pose (servo ticks: 2 pi / 4096 rad).
+    assert probe.obj, 'no /object/state received'
+    first = probe.obj[0]
+    assert first.source == 'forward_kinematics' and first.header.frame_id == 'world'
+    start = scenario.object_start_pose()
+    p = first.pose.position
+    np.testing.assert_allclose([p.x, p.y, p.z], start[:3], atol=5e-3)
+    q = first.pose.orientation
+    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    assert abs(math.remainder(yaw - start[5], 2 * math.pi)) < 0.01
+
+    # Link utilisation in /diagnostics, against the documented budget (docs/hw_protocol.md:
+    # N = 2 at 20 Hz, 31 % air, 14 % UART unescaped, 27 % all escaped). The last full window
+    # of the run: the one before the last message (the last may be cut by the shutdown).
+    radios = [a for a in probe.diag if any(s.name == 'hw/base_radio' for s in a.status)]
+    assert len(radios) >= 4, f'{len(radios)} diagnostics in {wall:.1f} s'
+    v = _values(radios[-2], 'hw/base_radio')
+    plan = budget(2, BASE_RATE)
+    air = float(v['air_utilisation_estimate'])
+    serial = float(v['serial_utilisation_max'])
+    assert float(v['air_utilisation_budget']) == pytest.approx(plan.air_share, rel=1e-4)
+    assert int(v['robots']) == 2 and int(v['host_radios']) == 1
+    # Timers jitter and the shared cores are busy: within 0.7..1.1 of the budget's figures.
+    assert 0.7 * plan.air_share <= air <= 1.1 * plan.air_share, v
+    assert 0.7 * plan.serial_share <= serial <= 1.1 * plan.serial_share_escaped_worst, v
+    cyc = _values(radios[-2], 'hw/bus_cycle')
+    print(
+        f'\nhw system run: wall {wall:.1f} s; air {100 * air:.1f} % (budget '
+        f'{100 * plan.air_share:.1f} %), UART {100 * serial:.1f} % (budget '
+        f'{100 * plan.serial_share:.1f} %, escaped worst '
+        f'{100 * plan.serial_share_escaped_worst:.1f} %); bus cycles {cyc["cycles_per_s"]}/s '
+        f'of {cyc["control_rate_Hz"]} Hz, cycle '
+        f'{cyc["cycle_time_mean_ms"]} ms mean / {cyc["cycle_time_max_ms"]} ms max, overruns '
+        f'{cyc["overruns"]}; arm bus mmr1 '
+        f'{_values(radios[-2], "mmr1/arm")["bus_utilisation"]}; deadline misses '
+        f'{metrics["deadline_misses_controllers"]}; goal-torque writes '
+        f'{ {rn: _goal_torque_writes(b) for rn, b in buses.items()} }'
+    )
