@@ -425,19 +425,32 @@ def metrics_table(runs: Sequence[RunData], metrics: Sequence[dict[str, Any]]) ->
 def _difference_lines(run: RunData, diffs) -> list[str]:
     if run.metrics_json is None:
         return [f'- {run.label}: no metrics.json beside the bag; nothing to compare.']
+    src = f'`{run.run_dir / "metrics.json"}`'
+    matched = (run.metrics_json.get('messages') or {}).get('matched')
+    count = (
+        [
+            f'  - paired reference/state samples: bag {run.t.size}, metrics.json {matched} '
+            f'(messages one of the two best-effort listeners did not receive)'
+        ]
+        if matched is not None and matched != run.t.size
+        else []
+    )
     if not diffs:
         return [
-            f'- {run.label}: every metric agrees with `{run.run_dir / "metrics.json"}` (relative '
-            f'tolerance 1e-6; real-time factor 10 %).'
+            f'- {run.label}: every metric agrees with {src} (relative tolerance 1e-6; '
+            f'real-time factor 10 %).',
+            *count,
         ]
-    out = [f'- {run.label}: **differs** from `{run.run_dir / "metrics.json"}`:']
+    out = [f'- {run.label}: **differs** from {src}:']
     for key, ours, theirs in diffs:
         shown = 'missing (null)' if theirs is None else f'{theirs:.6g}'
         out.append(f'  - `{key}`: bag {ours:.6g}, metrics.json {shown}')
+    out += count
     out.append(
-        '  (metrics.json is computed live by the run\'s monitor; both listen best-effort, so a '
-        'message one of them lost — typically the last controller_state — shows up here; the '
-        'real-time factor of metrics.json is over wall time, the bag\'s from /sim/status.)'
+        '  (metrics.json is computed live by the run\'s monitor; both it and the recorder listen '
+        'best-effort, so a message one of them lost — e.g. the last controller_state or a few '
+        'object states — shows up here; the real-time factor of metrics.json is over wall time, '
+        'the bag\'s from /sim/status.)'
     )
     return out
 
