@@ -99,8 +99,9 @@ def test_estimates_stay_bounded(ch4_runs):
 
 def test_three_robots_by_changing_only_the_scenario(tmp_path, ros_env):
     out = tmp_path / 'run'
-    proc = _mmr(['run', 'ch4_sim_3robots', '--duration', '6', '--no-record', '--out', str(out)],
-                ros_env)
+    proc = _mmr(
+        ['run', 'ch4_sim_3robots', '--duration', '6', '--no-record', '--out', str(out)], ros_env
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     m = json.loads((out / 'metrics.json').read_text())
     assert m['robots'] == 3
@@ -137,8 +138,11 @@ def _scenario_with(tmp_path: pathlib.Path, **changes) -> pathlib.Path:
 )
 def test_bad_input_stops_at_start_up_with_one_message(tmp_path, ros_env, changes, args, message):
     out = tmp_path / 'run'
-    proc = _mmr(['run', str(_scenario_with(tmp_path, **changes)), '--out', str(out), *args],
-                ros_env, timeout=120)
+    proc = _mmr(
+        ['run', str(_scenario_with(tmp_path, **changes)), '--out', str(out), *args],
+        ros_env,
+        timeout=120,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr
@@ -150,8 +154,11 @@ def test_a_node_failing_at_start_up_stops_the_whole_graph(tmp_path, ros_env):
     # The hw backend without its hardware configuration cannot start: mmr run must say which
     # node failed and why, and stop the others.
     out = tmp_path / 'run'
-    proc = _mmr(['run', 'ch4_exp', '--backend', 'hw', '--no-record', '--out', str(out)], ros_env,
-                timeout=180)
+    proc = _mmr(
+        ['run', 'ch4_exp', '--backend', 'hw', '--no-record', '--out', str(out)],
+        ros_env,
+        timeout=180,
+    )
     assert proc.returncode == 1
     assert 'hw exited with code' in proc.stderr, proc.stderr
     assert not _leftovers(str(out))

@@ -61,9 +61,7 @@ def _graph(context):
     out = Path(arg['out'] or f'runs/{scenario.name}-{scenario.law}-{stamp}')
     scenario_file = write_effective_scenario(scenario, out)
     backend = arg['backend']
-    specs = node_specs(
-        scenario, scenario_file, backend=backend, hw_config=arg['hw_config'] or None
-    )
+    specs = node_specs(scenario, scenario_file, backend=backend, hw_config=arg['hw_config'] or None)
     extra = run_parameters(backend, _flag(arg['realtime']), _flag(arg['gui']), auto_start=True)
     actions = [
         Node(
