@@ -23,7 +23,7 @@ test: setup lint  ## setup if needed, build, lint, the whole test suite
 	$(ENV) python -m pytest
 
 demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics table and outputs
-	$(ENV) mmr run ch4_sim --out runs/demo-$$(date +%Y%m%d-%H%M%S)
+	$(ENV) mmr run ch4_sim --report --out runs/demo-$$(date +%Y%m%d-%H%M%S)
 
 clean:  ## remove build outputs (keeps .venv)
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

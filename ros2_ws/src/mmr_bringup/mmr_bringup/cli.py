@@ -1,9 +1,10 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""The ``mmr`` command: run a scenario's whole graph, list the scenarios.
+"""The ``mmr`` command: run a scenario's whole graph, list the scenarios, report on runs.
 
     mmr list
     mmr run SCENARIO [--law L] [--robots N] [--duration S] [--out DIR] [--backend sim|hw]
-                     [--realtime] [--gui]
+                     [--hw-config FILE] [--realtime] [--gui] [--no-record] [--report]
+    mmr report DIR_OR_BAG... [--out OUT]
 
 ``mmr run`` starts the backend (sim or hw), the coordinator and one controller per robot as
 separate processes from the same scenario file the launch file reads, shows progress, stops
