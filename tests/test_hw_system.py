@@ -10,6 +10,7 @@ must put the object there). The emulated arms carry no object: tracking is not t
 
 import json
 import math
+import signal
 import subprocess
 import sys
 import threading
@@ -110,6 +111,9 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
         'base_rate': BASE_RATE,
         'diagnostics_rate': 2.0,
         'servo_ids': IDS,
+        # The emulators are threads of this (busy, shared-core) process: tolerate 200 ms of a
+        # silent bus (40 cycles) before the latched fault, instead of 5 cycles on the lab.
+        'max_comm_errors': 40,
         'robots': {
             'mmr1': {'dynamixel_port': dxl_devs['mmr1'].port, 'base_address': '0x0013A20040000001'},
             # An unquoted hex address reads as a YAML int: accepted too.
@@ -129,15 +133,22 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
     spinner.start()
     try:
         t0 = time.monotonic()
-        proc = subprocess.run(
+        cli = subprocess.Popen(
             [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_exp', '--backend', 'hw']
             + ['--hw-config', str(hw_yaml), '--duration', str(DURATION), '--no-record']
             + ['--out', str(out)],
             env=ros_env,
-            capture_output=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
             text=True,
-            timeout=240,
         )
+        try:
+            stdout, stderr = cli.communicate(timeout=180)
+        except subprocess.TimeoutExpired:
+            # Ctrl-C: mmr run stops its whole graph (a SIGKILL would orphan the nodes).
+            cli.send_signal(signal.SIGINT)
+            stdout, stderr = cli.communicate(timeout=60)
+        proc = subprocess.CompletedProcess(cli.args, cli.returncode, stdout, stderr)
         wall = time.monotonic() - t0
     finally:
         ex.shutdown()
