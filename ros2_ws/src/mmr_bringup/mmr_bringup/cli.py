@@ -28,8 +28,10 @@ from pathlib import Path
 
 from mmr_bringup.graph import (
     BACKENDS,
+    STARTUP_TIMEOUT,
     NodeSpec,
     node_specs,
+    run_parameters,
     scenario_path,
     write_effective_scenario,
 )
@@ -43,8 +45,8 @@ __all__ = ['main', 'executable_path']
 
 #: Seconds a node gets after SIGINT before SIGTERM, and after SIGTERM before SIGKILL.
 _STOP_GRACE = 10.0
-#: Wall seconds to wait for every robot to come up before giving up.
-_STARTUP_TIMEOUT = 60.0
+#: Wall seconds without a new object state, while running, after which the run has stalled.
+_STALL_TIMEOUT = 15.0
 
 
 class RunError(RuntimeError):
@@ -182,18 +184,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     scenario_file = write_effective_scenario(scenario, out)
     env = _run_env(args.domain_id)
-    trigger = 'timer' if (args.realtime or args.backend == 'hw') else 'lockstep'
-    extra = {
-        'sim': {
-            'mode': 'realtime' if args.realtime else 'lockstep',
-            'gui': args.gui,
-            'startup_timeout': _STARTUP_TIMEOUT,
-        },
-        # mmr run starts the trajectory itself once the whole graph (this watcher included)
-        # has discovered itself, so no sample is lost to discovery.
-        'coordinator': {'trigger': trigger, 'auto_start': False},
-        'controller': {'trigger': trigger},
-    }
+    # mmr run starts the trajectory itself (auto_start off) once the whole graph, this watcher
+    # and the recorder included, has discovered itself, so no sample is lost to discovery.
+    extra = run_parameters(args.backend, args.realtime, args.gui, auto_start=False)
     bag = None if args.no_record else out / 'bag'
     if bag is not None and bag.exists():
         print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
@@ -254,6 +247,17 @@ def run(args: argparse.Namespace) -> int:
                 break
             if monitor.phase == 'finished':
                 break
+            if monitor.backend_error is not None:
+                failure = f'the backend reports a fault: {monitor.backend_error}'
+                break
+            last = monitor.last_state_wall
+            if monitor.phase == 'running' and last is not None:
+                if time.monotonic() - last > _STALL_TIMEOUT:
+                    failure = (
+                        f'the run stalled: no new /object/state for {_STALL_TIMEOUT:g} s '
+                        f'(see {out / "logs"})'
+                    )
+                    break
             wall = time.monotonic() - started
             if monitor.phase == 'waiting' and start_future is None and monitor.graph_ready():
                 start_future = monitor.request_start()
@@ -264,9 +268,9 @@ def run(args: argparse.Namespace) -> int:
             ):
                 failure = f'the coordinator refused to start: {start_future.result().message}'
                 break
-            if monitor.phase == 'waiting' and wall > _STARTUP_TIMEOUT:
+            if monitor.phase == 'waiting' and wall > STARTUP_TIMEOUT:
                 failure = (
-                    f'the graph did not come up within {_STARTUP_TIMEOUT:g} s (robots seen: '
+                    f'the graph did not come up within {STARTUP_TIMEOUT:g} s (robots seen: '
                     f'{", ".join(monitor.robots_seen) or "none"}); see {out / "logs"}'
                 )
                 break

@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -96,9 +97,15 @@ class RunMonitor(Node):
         self._first_sim: tuple[float, float] | None = None  # (sim t, wall t)
         self._last_sim: tuple[float, float] | None = None
         self._ready_since: float | None = None
+        #: Wall time (monotonic) of the newest object state, to tell a stalled run [s].
+        self.last_state_wall: float | None = None
+        self._last_state_ns = -1
+        #: First ERROR status a backend reported on /diagnostics, as "name: message".
+        self.backend_error: str | None = None
         self._start_client = self.create_client(Trigger, '/coordinator/start')
         self.create_subscription(ObjectReference, '/object/reference', self._on_ref, qos.COMMAND)
         self.create_subscription(ObjectState, '/object/state', self._on_state, qos.STATE)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos.STATUS)
         self.create_subscription(SimStatus, '/sim/status', self._on_sim, qos.STATUS)
         self.create_subscription(
             CoordinatorStatus, '/coordinator/status', self._on_coord, qos.STATUS
@@ -150,10 +157,21 @@ class RunMonitor(Node):
             np.array(m.internal_force_desired, dtype=float),
         )
 
+    def _on_diag(self, m: DiagnosticArray) -> None:
+        if self.backend_error is None:
+            for st in m.status:
+                if st.level == DiagnosticStatus.ERROR:
+                    self.backend_error = f'{st.name}: {st.message}'
+                    break
+
     def _on_state(self, m: ObjectState) -> None:
         p = m.pose.position
         o = m.pose.orientation
-        self.series.state[_stamp_ns(m.header)] = (
+        ns = _stamp_ns(m.header)
+        if ns > self._last_state_ns:
+            self._last_state_ns = ns
+            self.last_state_wall = time.monotonic()
+        self.series.state[ns] = (
             np.array([p.x, p.y, p.z]),
             quat_to_rot(o.x, o.y, o.z, o.w),
         )
