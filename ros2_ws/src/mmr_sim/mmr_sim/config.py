@@ -97,7 +97,7 @@ class WorldConfig:
     #: Largest force/torque each grasp constraint may apply [N] (Bullet's maxForce).
     grasp_max_force: float = 1e7
     #: Bullet constraint solver iterations per physics step [-].
-    solver_iterations: int = 50
+    solver_iterations: int = 20
 
     @property
     def substeps(self) -> int:
@@ -248,7 +248,7 @@ class WorldConfig:
                     frame,
                 )
             )
-        iters = d.get('solver_iterations', 50)
+        iters = d.get('solver_iterations', 20)
         if isinstance(iters, bool) or not isinstance(iters, int) or iters < 1:
             raise ValueError(f'solver_iterations: {iters!r} is not a positive integer')
         return cls(
