@@ -351,6 +351,8 @@ def list_scenarios(_: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # `mmr list | head` ends quietly, as a shell tool should.
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     parser = argparse.ArgumentParser(prog='mmr', description='mmr: cooperative transport runs')
     sub = parser.add_subparsers(dest='command', required=True)
     p_run = sub.add_parser('run', help='run a scenario (sim, coordinator, controllers)')

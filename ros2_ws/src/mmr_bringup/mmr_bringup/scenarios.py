@@ -5,23 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mmr_description import resource_directory
+
 __all__ = ['scenario_directory', 'shipped_scenarios']
 
 
 def scenario_directory() -> Path:
     """The installed ``scenarios/`` directory, or the source tree's when not installed."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-        try:
-            share = Path(get_package_share_directory('mmr_bringup')) / 'scenarios'
-            if share.is_dir():
-                return share
-        except PackageNotFoundError:
-            pass
-    except ImportError:
-        pass
-    return Path(__file__).resolve().parent.parent / 'scenarios'
+    return resource_directory('mmr_bringup', 'scenarios', Path(__file__).resolve().parent.parent)
 
 
 def shipped_scenarios() -> dict[str, Path]:

@@ -399,18 +399,9 @@ def load_gain_sets() -> dict[str, dict[str, dict[str, Any]]]:
 
 
 def _config_dir() -> Path:
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    from mmr_description import resource_directory
 
-        try:
-            share = Path(get_package_share_directory('mmr_control')) / 'config'
-            if (share / 'gains.yaml').is_file():
-                return share
-        except PackageNotFoundError:
-            pass
-    except ImportError:
-        pass
-    return Path(__file__).resolve().parent.parent / 'config'
+    return resource_directory('mmr_control', 'config', Path(__file__).resolve().parent.parent)
 
 
 def _resolve_gains(spec: Any, law: str, fail) -> tuple[str, dict[str, Any]]:

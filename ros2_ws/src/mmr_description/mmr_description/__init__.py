@@ -51,6 +51,29 @@ KINDS: tuple[str, ...] = ('robot', 'object')
 _PKG = 'mmr_description'
 
 
+def resource_directory(package: str, subdir: str, source_root: str | Path) -> Path:
+    """A data folder of an mmr package: ``share/<package>/<subdir>`` once installed, else the
+    source tree's ``<source_root>/<subdir>`` (running from a checkout without ``colcon build``).
+
+    ``source_root`` is the package's source folder (the parent of its Python package).
+    """
+    try:
+        from ament_index_python.packages import (
+            PackageNotFoundError,
+            get_package_share_directory,
+        )
+
+        try:
+            share = Path(get_package_share_directory(package)) / subdir
+            if share.is_dir():
+                return share
+        except PackageNotFoundError:
+            pass
+    except ImportError:
+        pass
+    return Path(source_root) / subdir
+
+
 def share_directory() -> Path:
     """Directory holding ``urdf/`` and ``config/`` of this package.
 
