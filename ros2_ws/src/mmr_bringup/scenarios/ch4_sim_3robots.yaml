@@ -11,6 +11,9 @@ law: vdc
 gains:
   vdc: {K_B: 25.0, K_a: 15.0, K_o: 50.0, K_lambda: 5.0, rho_o: 0.7, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
   computed_torque: ch4_sim
+  sliding_mode: ch7_sim
+  sliding_mode_wang: ch7_sim
+  sliding_mode_conventional: ch7_sim
 # 500 Hz, as ch4_sim (docs/control.md).
 control_period: 0.002
 duration: 22.0

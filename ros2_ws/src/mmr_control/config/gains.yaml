@@ -56,3 +56,56 @@ computed_torque:
   ch4_exp:
     K_p: 25.0
     K_d: 10.0
+
+# Ch. 7.3 adaptive sliding mode with the bump-function reaching law, (7.30), (7.31), (7.36).
+# Printed (Ch. 7.4 simulation): gamma'_i = 0.8, K_p = 50, K_lambda = 25, K_s = 50, beta = 0.1,
+# K = 10; (Ch. 7.5 experiment): 7.5, 1.5, 15, 0.1, 5. Not printed, CHOSEN (docs/laws.md):
+# s_q, the bump order l, gamma_i, delta_i(t) = delta_0 exp(-t/tau_delta),
+# gamma'_i(t) = gamma_prime exp(-t/tau_gamma), the initial bound estimates a_hat_0, lambda_f.
+sliding_mode:
+  _required: [K_p, K_lambda, K_s, K]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  ch7_sim: &smc_ch7_sim
+    K_p: 50.0          # (7.22) [1/s]
+    K_lambda: 25.0     # (7.21) internal-force feedback [-]
+    K_s: 50.0          # (7.30) [N.s/m]
+    K: 10.0            # (7.30) reaching gain [N]
+    beta: 0.1          # (7.31)
+    gamma_prime: 0.8   # (7.36) gamma'_i(0)
+    s_q: 0.05          # (7.31) [m/s] CHOSEN
+    bump_order: 2      # (7.31) l CHOSEN
+    gamma: 50.0        # (7.36) gamma_i CHOSEN
+    tau_gamma: 20.0    # (7.37) [s] CHOSEN
+    delta_0: 1.0       # (7.37) CHOSEN
+    tau_delta: 50.0    # (7.37) [s] CHOSEN
+    a_hat_0: 0.0       # (7.36) initial bound estimates CHOSEN
+    lambda_f: 20.0     # (4.17) filter of the measured internal force [1/s] CHOSEN
+  ch7_exp: &smc_ch7_exp
+    K_p: 7.5
+    K_lambda: 1.5
+    K_s: 15.0
+    K: 5.0
+    beta: 0.1
+    gamma_prime: 0.8   # not printed for the experiment: the simulation value
+    s_q: 0.05
+    bump_order: 2
+    gamma: 50.0
+    tau_gamma: 20.0
+    delta_0: 1.0
+    tau_delta: 50.0
+    a_hat_0: 0.0
+    lambda_f: 20.0
+
+# (7.30) without the reaching term (Wang et al. 2004); the same gains (K unused).
+sliding_mode_wang:
+  _required: [K_p, K_lambda, K_s, K]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  ch7_sim: *smc_ch7_sim
+  ch7_exp: *smc_ch7_exp
+
+# (7.24): the nominal model A_m^T psi_m with the conventional reaching law K sign(s).
+sliding_mode_conventional:
+  _required: [K_p, K_lambda, K_s, K]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  ch7_sim: *smc_ch7_sim
+  ch7_exp: *smc_ch7_exp

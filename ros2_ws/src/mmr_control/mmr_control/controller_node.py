@@ -36,8 +36,9 @@ from mmr_control.conversions import (
     wrench_to_array,
     yaw_of_quaternion,
 )
+from mmr_control.laws import make_robot_controller
 from mmr_control.model import MMRModel
-from mmr_control.robot_control import ContactReference, RobotState, make_robot_controller
+from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import ACTUATED_JOINTS
 from mmr_msgs.msg import ContactReference as ContactReferenceMsg

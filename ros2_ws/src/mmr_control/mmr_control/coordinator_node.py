@@ -4,7 +4,8 @@
 Loads the scenario, waits until every robot is up (its controller subscribes to its contact
 reference and the backend publishes its state), then runs the trajectory: every control
 period, from ``/object/state`` and the robots' ``ee_wrench``, the object level of the law
-(:class:`mmr_control.object_control.ObjectController`) gives each robot its required contact
+(from :data:`mmr_control.laws.REGISTRY`; for ``vdc``
+:class:`mmr_control.object_control.ObjectController`) gives each robot its required contact
 twist and wrench, published on ``/mmr<i>/contact_reference``; the desired object motion and the
 internal-force reference go on ``/object/reference``.
 
@@ -40,12 +41,9 @@ from mmr_control.conversions import (
     twist_to_array,
     wrench_to_array,
 )
-from mmr_control.object_control import (
-    ObjectControlGains,
-    ObjectController,
-    internal_force_reference,
-    nominal_object_params,
-)
+from mmr_control.grasp import Grasp
+from mmr_control.laws import make_object_policy
+from mmr_control.object_control import internal_force_reference, nominal_object_params
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
 
@@ -86,17 +84,12 @@ class CoordinatorNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self.robots = sc.robot_names
         placements = [pin.SE3(_rpy(*r.grasp[3:]), np.array(r.grasp[:3])) for r in sc.robots]
-        gains = ObjectControlGains.for_law(sc.law, sc.gains)
-        self.core = ObjectController(
-            placements,
-            nominal_object_params(sc.params),
-            gains,
-            np.zeros(6 * (len(self.robots) - 1)),
+        grasp = Grasp([(p.rotation, p.translation) for p in placements])
+        F_int_d = internal_force_reference(grasp, sc.internal_force.get('lambda_d'))
+        # The law's object level from the registry (docs/laws.md).
+        self.core = make_object_policy(
+            sc.law, placements, nominal_object_params(sc.params), sc.gains, F_int_d
         )
-        self.core.F_int_d[:] = internal_force_reference(
-            self.core.grasp, sc.internal_force.get('lambda_d')
-        )
-        self.core.F_int_d_filt[:] = self.core.F_int_d
         self.trajectory = sc.trajectory()
         self.phase = 'waiting'
         self.errors: list[str] = []

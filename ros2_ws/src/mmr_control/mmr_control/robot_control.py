@@ -221,9 +221,7 @@ class ComputedTorqueController(_Base):
 
 
 def make_robot_controller(law: str, model: MMRModel, gains: Mapping[str, float]):
-    """The robot-level controller of a law (``vdc`` or ``computed_torque``)."""
-    if law == 'vdc':
-        return VDCRobotController(model, gains)
-    if law == 'computed_torque':
-        return ComputedTorqueController(model, gains)
-    raise ValueError(f'unknown control law {law!r}: known laws are vdc, computed_torque')
+    """The robot-level controller of a law (see :data:`mmr_control.laws.REGISTRY`)."""
+    from mmr_control.laws import make_robot_controller as make
+
+    return make(law, model, gains)

@@ -26,7 +26,13 @@ from mmr_control.trajectory import ObjectTrajectory, check_workspace, trajectory
 __all__ = ['LAWS', 'Scenario', 'ScenarioRobot', 'ScenarioError', 'load_gain_sets']
 
 #: Control laws the controller node implements (``controller`` parameter ``law``).
-LAWS: tuple[str, ...] = ('vdc', 'computed_torque')
+LAWS: tuple[str, ...] = (
+    'vdc',
+    'computed_torque',
+    'sliding_mode',
+    'sliding_mode_wang',
+    'sliding_mode_conventional',
+)
 
 _PARAMETER_SETS = ('thesis_sim', 'mob_ets')
 _TOP_KEYS = {

@@ -1,0 +1,129 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The registry of control laws: each law's robot-level class and object-level policy.
+
+A law is two pure cores, split as the graph splits (docs/laws.md):
+
+* the **robot level**, run by every ``controller`` node: ``step(state, ref, dt) -> τ`` (6,)
+  with the attributes ``signals``/``signal_names`` (its own error signals, published on
+  ``controller_state``), ``pose_error``, ``theta_hat()``/``theta_names()``;
+* the **object level**, run by the ``coordinator``: ``step(desired, p, R, V_o, F_c, dt) ->
+  ContactReferences`` and the attributes ``grasp``, ``F_int_d``.
+
+Its gain sets are the ``<law>:`` section of ``config/gains.yaml``. :data:`REGISTRY` maps the
+law names of :data:`mmr_control.scenario.LAWS` to :class:`Law` entries; the nodes look laws up
+here and nowhere else. No rclpy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from mmr_control.laws.sliding_mode import (
+    VARIANTS,
+    SlidingModeObjectPolicy,
+    SlidingModeRobotController,
+)
+from mmr_control.model import MMRModel
+from mmr_control.object_control import ObjectControlGains, ObjectController
+from mmr_control.rigid_body import RigidBodyParams
+from mmr_control.robot_control import ComputedTorqueController, VDCRobotController
+
+__all__ = ['Law', 'REGISTRY', 'get_law', 'make_robot_controller', 'make_object_policy']
+
+RobotFactory = Callable[[MMRModel, Mapping[str, float]], object]
+ObjectFactory = Callable[
+    [Sequence[pin.SE3], RigidBodyParams, Mapping[str, float], np.ndarray], object
+]
+
+
+@dataclass(frozen=True)
+class Law:
+    """One control law.
+
+    Attributes
+    ----------
+    name : str
+        As in scenarios and ``--law``.
+    thesis : str
+        Where the equations are.
+    robot : callable
+        ``robot(model, gains)`` -> the robot-level controller.
+    object_policy : callable
+        ``object_policy(placements, object_params, gains, F_int_d)`` -> the object level.
+    """
+
+    name: str
+    thesis: str
+    robot: RobotFactory
+    object_policy: ObjectFactory
+
+
+def _vdc_object(law: str) -> ObjectFactory:
+    def make(placements, params, gains, F_int_d):
+        return ObjectController(placements, params, ObjectControlGains.for_law(law, gains), F_int_d)
+
+    return make
+
+
+def _smc_object(feedforward: bool) -> ObjectFactory:
+    def make(placements, params, gains, F_int_d):
+        return SlidingModeObjectPolicy(placements, params, gains, F_int_d, feedforward)
+
+    return make
+
+
+def _smc_robot(variant: str) -> RobotFactory:
+    def make(model, gains):
+        return SlidingModeRobotController(model, gains, variant)
+
+    return make
+
+
+REGISTRY: dict[str, Law] = {
+    'vdc': Law('vdc', 'Ch. 4.4 (4.15)-(4.24)', VDCRobotController, _vdc_object('vdc')),
+    'computed_torque': Law(
+        'computed_torque',
+        'Ch. 4.6/6.4 baseline',
+        ComputedTorqueController,
+        _vdc_object('computed_torque'),
+    ),
+    **{
+        name: Law(
+            name,
+            'Ch. 7.3 ' + ('(7.24)' if variant == 'conventional' else '(7.30), (7.36)'),
+            _smc_robot(variant),
+            _smc_object(feedforward=variant == 'conventional'),
+        )
+        for name, variant in VARIANTS.items()
+    },
+}
+
+
+def get_law(name: str) -> Law:
+    """The registry entry of a law; ValueError naming the known laws otherwise."""
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(
+            f'unknown control law {name!r}: known laws are {", ".join(REGISTRY)}'
+        ) from None
+
+
+def make_robot_controller(law: str, model: MMRModel, gains: Mapping[str, float]):
+    """The robot-level controller of ``law`` with its gains."""
+    return get_law(law).robot(model, gains)
+
+
+def make_object_policy(
+    law: str,
+    placements: Sequence[pin.SE3],
+    object_params: RigidBodyParams,
+    gains: Mapping[str, float],
+    internal_force_desired: np.ndarray,
+):
+    """The object-level policy of ``law`` (the coordinator's core)."""
+    return get_law(law).object_policy(placements, object_params, gains, internal_force_desired)
