@@ -28,6 +28,8 @@ setup(
         'console_scripts': [
             'coordinator = mmr_control.coordinator_node:main',
             'controller = mmr_control.controller_node:main',
+            'leader = mmr_control.formation_leader_node:main',
+            'follower = mmr_control.formation_follower_node:main',
         ],
     },
 )
