@@ -15,20 +15,18 @@ Triggering (parameter ``trigger``):
 
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from mmr_control import qos
 from mmr_control.conversions import (
+    joint_arrays,
     pose_to_se3,
     set_stamp_ns,
     stamp_ns,
@@ -38,6 +36,7 @@ from mmr_control.conversions import (
 )
 from mmr_control.laws import make_robot_controller
 from mmr_control.model import MMRModel
+from mmr_control.node_main import spin_node
 from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import ACTUATED_JOINTS
@@ -162,12 +161,7 @@ class ControllerNode(Node):
     # -- the law ----------------------------------------------------------------------------------
     def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:
         t0 = time.perf_counter()
-        q = np.zeros(len(ACTUATED_JOINTS))
-        qd = np.zeros(len(ACTUATED_JOINTS))
-        for name, pos, vel in zip(js.name, js.position, js.velocity, strict=False):
-            i = self._index.get(name)
-            if i is not None:
-                q[i], qd[i] = pos, vel
+        q, qd = joint_arrays(js, self._index)
         p = odom.pose.pose
         base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
         ref = ContactReference(
@@ -214,25 +208,7 @@ class ControllerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except ValueError as e:
-        print(f'controller: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(1)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # A signal can land inside a take or a publish, which then raises: that is the
-        # shutdown, not a fault. Anything else while the context is up is a real error.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(ControllerNode, 'controller', args)
 
 
 if __name__ == '__main__':

@@ -19,6 +19,7 @@ __all__ = [
     'wrench_to_array',
     'array_to_wrench',
     'yaw_of_quaternion',
+    'joint_arrays',
 ]
 
 
@@ -73,3 +74,16 @@ def array_to_wrench(f: np.ndarray, w) -> None:
 def yaw_of_quaternion(o) -> float:
     """Yaw [rad] of a geometry_msgs Quaternion (rotation about world z for a level platform)."""
     return math.atan2(2.0 * (o.w * o.z + o.x * o.y), 1.0 - 2.0 * (o.y * o.y + o.z * o.z))
+
+
+def joint_arrays(js, index: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Positions [rad] and rates [rad/s] of a sensor_msgs JointState, in the order of ``index``
+    (joint name → slot, e.g. ACTUATED_JOINTS); joints not in ``index`` are ignored, missing ones 0.
+    """
+    q = np.zeros(len(index))
+    qd = np.zeros(len(index))
+    for name, pos, vel in zip(js.name, js.position, js.velocity, strict=False):
+        i = index.get(name)
+        if i is not None:
+            q[i], qd[i] = pos, vel
+    return q, qd

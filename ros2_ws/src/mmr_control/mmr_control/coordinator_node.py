@@ -18,14 +18,11 @@ service: the desired pose freezes where it is). ``~/start`` starts a run that wa
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
@@ -43,6 +40,7 @@ from mmr_control.conversions import (
 )
 from mmr_control.grasp import Grasp
 from mmr_control.laws import make_object_policy
+from mmr_control.node_main import spin_node
 from mmr_control.object_control import internal_force_reference, nominal_object_params
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
@@ -253,25 +251,7 @@ class CoordinatorNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = CoordinatorNode()
-    except ValueError as e:
-        print(f'coordinator: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(1)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # A signal can land inside a take or a publish, which then raises: that is the
-        # shutdown, not a fault. Anything else while the context is up is a real error.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(CoordinatorNode, 'coordinator', args)
 
 
 if __name__ == '__main__':

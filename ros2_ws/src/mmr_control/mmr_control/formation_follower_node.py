@@ -20,22 +20,25 @@ joint state, odometry and leader odometry stamped t_k have all arrived; the comm
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pinocchio as pin
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from mmr_control import qos
-from mmr_control.conversions import set_stamp_ns, stamp_ns, twist_to_array, yaw_of_quaternion
+from mmr_control.conversions import (
+    joint_arrays,
+    set_stamp_ns,
+    stamp_ns,
+    twist_to_array,
+    yaw_of_quaternion,
+)
 from mmr_control.formation import kinematic_control, rate_limit
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.model import MMRModel
+from mmr_control.node_main import spin_node
 from mmr_control.platform_vdc import PlatformVDC
 from mmr_description import ACTUATED_JOINTS
 from mmr_msgs.msg import JointEffortCommand
@@ -201,12 +204,7 @@ class FollowerNode(Node):
             box.clear()
 
     def _control(self, k: int, ns: int, js: JointState, od: Odometry, lo: Odometry) -> None:
-        q = np.zeros(len(ACTUATED_JOINTS))
-        qd = np.zeros(len(ACTUATED_JOINTS))
-        for name, pos, vel in zip(js.name, js.position, js.velocity, strict=False):
-            i = self._index.get(name)
-            if i is not None:
-                q[i], qd[i] = pos, vel
+        q, qd = joint_arrays(js, self._index)
         u_l = np.array([lo.twist.twist.linear.x, lo.twist.twist.angular.z])
         tau = self.law.step(
             _pose_of(od), twist_to_array(od.twist.twist), q, qd, _pose_of(lo), u_l, self.period
@@ -220,23 +218,7 @@ class FollowerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = FollowerNode()
-    except ValueError as e:
-        print(f'follower: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(1)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(FollowerNode, 'follower', args)
 
 
 if __name__ == '__main__':

@@ -20,12 +20,9 @@ instead (wall or sim time).
 from __future__ import annotations
 
 import math
-import sys
 
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -34,6 +31,7 @@ from mmr_control.conversions import set_stamp_ns
 from mmr_control.formation import VirtualLeader
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.model import MMRModel
+from mmr_control.node_main import spin_node
 from mmr_control.platform_vdc import composite_platform_params
 
 TRIGGERS = ('clock', 'timer')
@@ -144,23 +142,7 @@ class LeaderNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = LeaderNode()
-    except ValueError as e:
-        print(f'leader: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(1)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(LeaderNode, 'leader', args)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,40 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The ``main`` of every mmr_control node (CONVENTIONS §3), written once."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+__all__ = ['spin_node']
+
+
+def spin_node(make_node: Callable[[], Node], prog: str, args=None) -> None:
+    """Init rclpy, build the node, spin it until Ctrl-C or shutdown, and clean up.
+
+    A ``ValueError`` while building the node is a bad parameter: one line ``<prog>: <message>``
+    on stderr and exit code 1, nothing left running. A signal can land inside a take or a
+    publish, which then raises: that is the shutdown, not a fault; anything else raised while
+    the context is up is a real error and propagates.
+    """
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except ValueError as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(1)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        if rclpy.ok():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
