@@ -28,6 +28,7 @@ trajectory. Twists are returned in the VDC body-frame convention (Ch. 2.2, (4.1)
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,13 +97,14 @@ def _rot_z(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-class ObjectTrajectory:
+class ObjectTrajectory(ABC):
     """Base class: a desired object trajectory over [0, duration]."""
 
     duration: float
 
-    def sample(self, t: float) -> TrajectorySample:  # pragma: no cover - interface
-        raise NotImplementedError
+    @abstractmethod
+    def sample(self, t: float) -> TrajectorySample:
+        """The desired object state at time ``t`` [s] (at rest outside [0, duration])."""
 
     def start(self) -> TrajectorySample:
         return self.sample(0.0)
