@@ -109,3 +109,26 @@ sliding_mode_conventional:
   _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
   ch7_sim: *smc_ch7_sim
   ch7_exp: *smc_ch7_exp
+
+# Ch. 5.4 adaptive VDC with the Lyapunov proof, (5.11)-(5.33). Printed (Ch. 5.5 simulation):
+# Gamma = diag(250), K_p = diag(125), K_lambda = 5, lambda_Id = [5, 0, 0]; (Ch. 5.6 experiment,
+# sampling 0.015 s): Gamma = diag(50), K_p = 12, K_lambda = 0.5, lambda_Id = [1, 0, 0].
+# K_lambda is the pose gain of (5.11)/(5.15), K_p the internal-force gain of (5.29) (the
+# letters as the equations use them). Not printed, CHOSEN (docs/laws.md): Gamma_theta^-1 =
+# rho_theta I of (5.28) (Ch. 4's rho_B), the (4.17) filter lambda_f of the measured internal
+# force, below 2 / (T (1 + K_p)) for the one-period-delayed proportional loop of (5.29).
+vdc_lyapunov:
+  _required: [Gamma, K_p, K_lambda, rho_theta]
+  _optional: [lambda_f]
+  ch5_sim:
+    Gamma: 250.0     # (5.27) [N.s/m] / [N.m.s/rad]
+    K_p: 125.0       # (5.29) internal-force gain [-]
+    K_lambda: 5.0    # (5.11), (5.15) pose gain [1/s]
+    rho_theta: 0.8   # (5.28) CHOSEN
+    lambda_f: 4.0    # (4.17) [1/s] CHOSEN: 1 - lambda_f T (1 + K_p) = -0.008 at T = 2 ms
+  ch5_exp:
+    Gamma: 50.0
+    K_p: 12.0
+    K_lambda: 0.5
+    rho_theta: 0.8   # CHOSEN
+    lambda_f: 4.0    # CHOSEN: 1 - lambda_f T (1 + K_p) = 0.22 at T = 15 ms

@@ -32,6 +32,7 @@ LAWS: tuple[str, ...] = (
     'sliding_mode',
     'sliding_mode_wang',
     'sliding_mode_conventional',
+    'vdc_lyapunov',
 )
 
 _PARAMETER_SETS = ('thesis_sim', 'mob_ets')

@@ -27,6 +27,7 @@ from mmr_control.laws.sliding_mode import (
     SlidingModeObjectPolicy,
     SlidingModeRobotController,
 )
+from mmr_control.laws.vdc_lyapunov import VDCLyapunovObjectPolicy, VDCLyapunovRobotController
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ObjectControlGains, ObjectController
 from mmr_control.rigid_body import RigidBodyParams
@@ -100,6 +101,12 @@ REGISTRY: dict[str, Law] = {
         )
         for name, variant in VARIANTS.items()
     },
+    'vdc_lyapunov': Law(
+        'vdc_lyapunov',
+        'Ch. 5.4 (5.11)-(5.33)',
+        VDCLyapunovRobotController,
+        VDCLyapunovObjectPolicy,
+    ),
 }
 
 
