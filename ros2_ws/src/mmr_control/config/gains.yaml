@@ -132,3 +132,16 @@ vdc_lyapunov:
     K_lambda: 0.5
     rho_theta: 0.8   # CHOSEN
     lambda_f: 4.0    # CHOSEN: 1 - lambda_f T (1 + K_p) = 0.22 at T = 15 ms
+  # The lab robot's parameter set in simulation (5 ms). CHOSEN (docs/laws.md): the printed Gamma = 50
+  # gives T Gamma lambda_max(J M^-1 J^T) = 7316 on the simulated Mob_ETS (light wrist, no rotor
+  # inertia; the sampled loop needs < 2) and diverges in 15 ms (measured); here Gamma is set for
+  # the margin of the printed simulation set on its robot (T Gamma lambda_max = 0.5 at 2 ms):
+  # 7.5 on the linear axes (lambda_max of the linear block 13 /kg), 0.003 on the angular ones
+  # (29265 /(kg.m^2)), 0.49 in all. rho_theta = 0.8 diverges within 1.2 s (the 1e-4 kg.m^2
+  # parameters); 0.01 holds. K_p and K_lambda as printed.
+  mob_ets_sim:
+    Gamma: [7.5, 7.5, 7.5, 0.003, 0.003, 0.003]
+    K_p: 12.0
+    K_lambda: 0.5
+    rho_theta: 0.01
+    lambda_f: 4.0    # 1 - lambda_f T (1 + K_p) = 0.74 at T = 5 ms
