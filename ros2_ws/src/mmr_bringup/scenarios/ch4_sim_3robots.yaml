@@ -14,7 +14,7 @@ gains:
   sliding_mode: ch7_sim
   sliding_mode_wang: ch7_sim
   sliding_mode_conventional: ch7_sim
-  vdc_lyapunov: ch5_sim
+  vdc_lyapunov: ch5_sim_reduced
 # 500 Hz, as ch4_sim (docs/control.md).
 control_period: 0.002
 duration: 22.0

@@ -126,6 +126,17 @@ vdc_lyapunov:
     K_lambda: 5.0    # (5.11), (5.15) pose gain [1/s]
     rho_theta: 0.8   # (5.28) CHOSEN
     lambda_f: 4.0    # (4.17) [1/s] CHOSEN: 1 - lambda_f T (1 + K_p) = -0.008 at T = 2 ms
+  # The printed simulation set with Gamma and K_p of the printed experiment set (50, 12), K_lambda
+  # as printed (5). CHOSEN (docs/laws.md): with the printed Gamma = 250 (K_p = 0) and with the
+  # printed K_p = 125 (Gamma = 50) the 2 ms loop diverges after ~10 s on ch4_sim (measured);
+  # with these the loop carries the 22 s of ch4_sim and ch5_sim2. K_p = 12 holds F_I at
+  # K_p / (1 + K_p) = 92 % of F_I^d (ch5_sim2: 9.23 N of 10 N).
+  ch5_sim_reduced:
+    Gamma: 50.0
+    K_p: 12.0
+    K_lambda: 5.0
+    rho_theta: 0.8   # CHOSEN
+    lambda_f: 4.0    # CHOSEN: 1 - lambda_f T (1 + K_p) = 0.90 at T = 2 ms
   ch5_exp:
     Gamma: 50.0
     K_p: 12.0
