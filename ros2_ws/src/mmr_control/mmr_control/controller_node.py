@@ -34,6 +34,7 @@ from mmr_control.conversions import (
     wrench_to_array,
     yaw_of_quaternion,
 )
+from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_robot_controller
 from mmr_control.model import MMRModel
 from mmr_control.node_main import spin_node
@@ -84,11 +85,8 @@ class ControllerNode(Node):
             self.scenario.gains,
         )
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
-        self._js: dict[int, JointState] = {}
-        self._odom: dict[int, Odometry] = {}
-        self._ref: dict[int, ContactReferenceMsg] = {}
+        self._inbox = PeriodInbox(('joint_states', 'odom', 'contact_reference'), self.period_ns)
         self._wrench: WrenchStamped | None = None
-        self._answered = -1
         self.deadline_misses = 0
         self._steps = 0
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
@@ -110,53 +108,36 @@ class ControllerNode(Node):
 
     # -- inputs -----------------------------------------------------------------------------------
     def _on_js(self, m: JointState) -> None:
-        self._js[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('joint_states', m)
 
     def _on_odom(self, m: Odometry) -> None:
-        self._odom[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('odom', m)
 
     def _on_ref(self, m: ContactReferenceMsg) -> None:
-        self._ref[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('contact_reference', m)
 
     def _on_wrench(self, m: WrenchStamped) -> None:
         self._wrench = m
 
-    def _try(self, ns: int) -> None:
+    def _take(self, name: str, m) -> None:
+        ns = stamp_ns(m.header)
+        got = self._inbox.put(name, ns, m)
         if self.trigger != 'lockstep':
-            self._prune(keep=1)
-            return
-        k = int(round(ns / self.period_ns))
-        if k <= self._answered:
-            return  # a re-published state of a step already answered
-        if ns in self._js and ns in self._odom and ns in self._ref:
-            self._control(k, ns, self._js[ns], self._odom[ns], self._ref[ns])
-            self._answered = k
-            self._prune(older_than=ns)
+            self._inbox.keep_latest()
+        elif got is not None:
+            self._control(self._inbox.period(ns), ns, *self._inputs(got))
+            self._inbox.done(ns)
 
-    def _prune(self, older_than: int | None = None, keep: int | None = None) -> None:
-        for box in (self._js, self._odom, self._ref):
-            if older_than is not None:
-                for s in [s for s in box if s <= older_than]:
-                    del box[s]
-            if keep is not None and len(box) > keep:
-                for s in sorted(box)[:-keep]:
-                    del box[s]
+    @staticmethod
+    def _inputs(got: dict) -> tuple:
+        return got['joint_states'], got['odom'], got['contact_reference']
 
     def _on_timer(self) -> None:
-        if not (self._js and self._odom and self._ref):
+        got = self._inbox.latest()
+        if got is None:
             return
-        js = self._js[max(self._js)]
-        ns = stamp_ns(js.header)
-        self._control(
-            int(round(ns / self.period_ns)),
-            ns,
-            js,
-            self._odom[max(self._odom)],
-            self._ref[max(self._ref)],
-        )
+        ns = stamp_ns(got['joint_states'].header)
+        self._control(self._inbox.period(ns), ns, *self._inputs(got))
 
     # -- the law ----------------------------------------------------------------------------------
     def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:

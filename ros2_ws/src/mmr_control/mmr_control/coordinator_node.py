@@ -39,6 +39,7 @@ from mmr_control.conversions import (
     wrench_to_array,
 )
 from mmr_control.grasp import Grasp
+from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_object_policy
 from mmr_control.node_main import spin_node
 from mmr_control.object_control import internal_force_reference, nominal_object_params
@@ -95,9 +96,7 @@ class CoordinatorNode(Node):
         self._frozen_t: float | None = None
         self._auto = bool(self.get_parameter('auto_start').value)
         self._started = self._auto
-        self._state: dict[int, ObjectState] = {}
-        self._wrench: dict[str, dict[int, WrenchStamped]] = {r: {} for r in self.robots}
-        self._answered = -1
+        self._inbox = PeriodInbox(['state', *(('wrench', r) for r in self.robots)], self.period_ns)
         self._last_elapsed = 0.0
         self._pub_obj = self.create_publisher(ObjectReference, '/object/reference', qos.COMMAND)
         self._pub_ref = {
@@ -156,42 +155,28 @@ class CoordinatorNode(Node):
 
     # -- inputs -----------------------------------------------------------------------------------
     def _on_state(self, m: ObjectState) -> None:
-        ns = stamp_ns(m.header)
-        self._state[ns] = m
-        self._try(ns)
+        self._take('state', m)
 
     def _on_wrench(self, robot: str, m: WrenchStamped) -> None:
-        ns = stamp_ns(m.header)
-        self._wrench[robot][ns] = m
-        self._try(ns)
+        self._take(('wrench', robot), m)
 
-    def _try(self, ns: int) -> None:
+    def _take(self, name, m) -> None:
+        ns = stamp_ns(m.header)
+        got = self._inbox.put(name, ns, m)
         if self.trigger != 'lockstep':
-            for box in (self._state, *self._wrench.values()):
-                for s in sorted(box)[:-1]:
-                    del box[s]
-            return
-        k = int(round(ns / self.period_ns))
-        if k <= self._answered or ns not in self._state:
-            return
-        if any(ns not in self._wrench[r] for r in self.robots):
-            return
-        if self._step(k, ns, self._state[ns], [self._wrench[r][ns] for r in self.robots]):
-            self._answered = k
-            for box in (self._state, *self._wrench.values()):
-                for s in [s for s in box if s <= ns]:
-                    del box[s]
+            self._inbox.keep_latest()
+        elif got is not None and self._step(self._inbox.period(ns), ns, *self._inputs(got)):
+            self._inbox.done(ns)  # not while waiting for the robots: offered again
+
+    def _inputs(self, got: dict) -> tuple:
+        return got['state'], [got[('wrench', r)] for r in self.robots]
 
     def _on_timer(self) -> None:
-        if not self._state or any(not self._wrench[r] for r in self.robots):
+        got = self._inbox.latest()
+        if got is None:
             return
-        ns = max(self._state)
-        self._step(
-            int(round(ns / self.period_ns)),
-            ns,
-            self._state[ns],
-            [self._wrench[r][max(self._wrench[r])] for r in self.robots],
-        )
+        ns = stamp_ns(got['state'].header)
+        self._step(self._inbox.period(ns), ns, *self._inputs(got))
 
     # -- one period -------------------------------------------------------------------------------
     def _step(self, k: int, ns: int, state: ObjectState, wrenches: list[WrenchStamped]) -> bool:

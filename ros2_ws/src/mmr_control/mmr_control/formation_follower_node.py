@@ -37,6 +37,7 @@ from mmr_control.conversions import (
 )
 from mmr_control.formation import kinematic_control, rate_limit
 from mmr_control.formation_config import FormationConfigError, FormationScenario
+from mmr_control.inbox import PeriodInbox
 from mmr_control.model import MMRModel
 from mmr_control.node_main import spin_node
 from mmr_control.platform_vdc import PlatformVDC
@@ -144,10 +145,7 @@ class FollowerNode(Node):
         self.period = self.sc.control_period
         self.period_ns = int(round(self.period * 1e9))
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
-        self._js: dict[int, JointState] = {}
-        self._odom: dict[int, Odometry] = {}
-        self._leader: dict[int, Odometry] = {}
-        self._answered = -1
+        self._inbox = PeriodInbox(('joint_states', 'odom', 'leader'), self.period_ns)
         self._pub = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
@@ -162,46 +160,33 @@ class FollowerNode(Node):
         )
 
     def _on_js(self, m: JointState) -> None:
-        self._js[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('joint_states', m)
 
     def _on_odom(self, m: Odometry) -> None:
-        self._odom[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('odom', m)
 
     def _on_leader(self, m: Odometry) -> None:
-        self._leader[stamp_ns(m.header)] = m
-        self._try(stamp_ns(m.header))
+        self._take('leader', m)
 
-    def _try(self, ns: int) -> None:
+    def _take(self, name: str, m) -> None:
+        ns = stamp_ns(m.header)
+        got = self._inbox.put(name, ns, m)
         if self.trigger != 'lockstep':
-            return
-        k = ns // self.period_ns
-        if k <= self._answered:
-            return  # a re-published state of a step already answered
-        if ns in self._js and ns in self._odom and ns in self._leader:
-            self._control(k, ns, self._js[ns], self._odom[ns], self._leader[ns])
-            self._answered = k
-            for box in (self._js, self._odom, self._leader):
-                for old in [s for s in box if s <= ns]:
-                    del box[old]
-        for box in (self._js, self._odom, self._leader):
-            while len(box) > 50:
-                del box[min(box)]
+            self._inbox.keep_latest()
+        elif got is not None:
+            self._control(self._inbox.period(ns), ns, *self._inputs(got))
+            self._inbox.done(ns)
+
+    @staticmethod
+    def _inputs(got: dict) -> tuple:
+        return got['joint_states'], got['odom'], got['leader']
 
     def _on_timer(self) -> None:
-        if not (self._js and self._odom and self._leader):
+        got = self._inbox.latest()
+        if got is None:
             return
-        ns = max(self._js)
-        self._control(
-            ns // self.period_ns,
-            ns,
-            self._js[ns],
-            self._odom[max(self._odom)],
-            self._leader[max(self._leader)],
-        )
-        for box in (self._js, self._odom, self._leader):
-            box.clear()
+        ns = stamp_ns(got['joint_states'].header)
+        self._control(self._inbox.period(ns), ns, *self._inputs(got))
 
     def _control(self, k: int, ns: int, js: JointState, od: Odometry, lo: Odometry) -> None:
         q, qd = joint_arrays(js, self._index)
