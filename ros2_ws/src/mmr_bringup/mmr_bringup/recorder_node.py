@@ -16,10 +16,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
@@ -36,6 +34,7 @@ from mmr_bringup.recorder import (
     offered_qos,
     subscription_policies,
 )
+from mmr_control.node_main import spin_node
 
 
 def _offered(info: TopicEndpointInfo):
@@ -213,25 +212,10 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
+def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run mmr_bringup recorder``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = RecorderNode()
-        except ValueError as exc:
-            print(f'recorder: {exc}', file=sys.stderr)
-            return 1
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    spin_node(RecorderNode, 'recorder', args)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()

@@ -1,5 +1,5 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""The ``main`` of every mmr_control node (CONVENTIONS §3), written once."""
+"""The ``main`` of the mmr nodes (CONVENTIONS §3), written once."""
 
 from __future__ import annotations
 
@@ -13,8 +13,13 @@ from rclpy.node import Node
 __all__ = ['spin_node']
 
 
-def spin_node(make_node: Callable[[], Node], prog: str, args=None) -> None:
-    """Init rclpy, build the node, spin it until Ctrl-C or shutdown, and clean up.
+def spin_node(
+    make_node: Callable[[], Node],
+    prog: str,
+    args=None,
+    run: Callable[[Node], object] = rclpy.spin,
+) -> None:
+    """Init rclpy, build the node, ``run`` it (default: spin) until Ctrl-C or shutdown, clean up.
 
     A ``ValueError`` while building the node is a bad parameter: one line ``<prog>: <message>``
     on stderr and exit code 1, nothing left running. A signal can land inside a take or a
@@ -29,7 +34,7 @@ def spin_node(make_node: Callable[[], Node], prog: str, args=None) -> None:
         rclpy.try_shutdown()
         sys.exit(1)
     try:
-        rclpy.spin(node)
+        run(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:

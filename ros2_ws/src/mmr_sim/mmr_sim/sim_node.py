@@ -15,21 +15,20 @@ command). See docs/sim.md.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
-import rclpy
 import yaml
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from mmr_control import qos
+from mmr_control.node_main import spin_node
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_sim.config import KNOWN_PARAMS, WorldConfig
@@ -423,25 +422,10 @@ def _set_twist(tw, v) -> None:
     )
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run mmr_sim sim``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = SimNode()
-        except ValueError as e:
-            print(f'sim: {e}', file=sys.stderr)
-            return 1
-        node.run()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run mmr_sim sim``: the node steps the world itself (``run``)."""
+    spin_node(SimNode, 'sim', args, run=SimNode.run)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()
