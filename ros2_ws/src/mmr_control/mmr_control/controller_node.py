@@ -120,24 +120,14 @@ class ControllerNode(Node):
         self._wrench = m
 
     def _take(self, name: str, m) -> None:
-        ns = stamp_ns(m.header)
-        got = self._inbox.put(name, ns, m)
-        if self.trigger != 'lockstep':
-            self._inbox.keep_latest()
-        elif got is not None:
-            self._control(self._inbox.period(ns), ns, *self._inputs(got))
-            self._inbox.done(ns)
-
-    @staticmethod
-    def _inputs(got: dict) -> tuple:
-        return got['joint_states'], got['odom'], got['contact_reference']
+        self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
 
     def _on_timer(self) -> None:
-        got = self._inbox.latest()
-        if got is None:
-            return
-        ns = stamp_ns(got['joint_states'].header)
-        self._control(self._inbox.period(ns), ns, *self._inputs(got))
+        self._inbox.tick('joint_states', lambda m: stamp_ns(m.header), self._act)
+
+    def _act(self, k: int, ns: int, got: dict) -> bool:
+        self._control(k, ns, got['joint_states'], got['odom'], got['contact_reference'])
+        return True
 
     # -- the law ----------------------------------------------------------------------------------
     def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:

@@ -161,22 +161,14 @@ class CoordinatorNode(Node):
         self._take(('wrench', robot), m)
 
     def _take(self, name, m) -> None:
-        ns = stamp_ns(m.header)
-        got = self._inbox.put(name, ns, m)
-        if self.trigger != 'lockstep':
-            self._inbox.keep_latest()
-        elif got is not None and self._step(self._inbox.period(ns), ns, *self._inputs(got)):
-            self._inbox.done(ns)  # not while waiting for the robots: offered again
-
-    def _inputs(self, got: dict) -> tuple:
-        return got['state'], [got[('wrench', r)] for r in self.robots]
+        self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
 
     def _on_timer(self) -> None:
-        got = self._inbox.latest()
-        if got is None:
-            return
-        ns = stamp_ns(got['state'].header)
-        self._step(self._inbox.period(ns), ns, *self._inputs(got))
+        self._inbox.tick('state', lambda m: stamp_ns(m.header), self._act)
+
+    def _act(self, k: int, ns: int, got: dict) -> bool:
+        # False while waiting for the robots: the period is offered again.
+        return self._step(k, ns, got['state'], [got[('wrench', r)] for r in self.robots])
 
     # -- one period -------------------------------------------------------------------------------
     def _step(self, k: int, ns: int, state: ObjectState, wrenches: list[WrenchStamped]) -> bool:

@@ -9,10 +9,14 @@ each kind. No rclpy: messages are opaque, stamps are integer nanoseconds.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable
+from collections.abc import Callable, Hashable, Iterable
 from typing import Any
 
 __all__ = ['PeriodInbox']
+
+#: ``act(k, ns, inputs) -> bool``: run the node's step for period k (stamp ns) on ``inputs``
+#: (input name → message); False means "not answered", and the period is offered again.
+Act = Callable[[int, int, dict], bool]
 
 #: Stamps kept per input while waiting for the others (bounds memory if one input stops).
 _MAX_PENDING = 200
@@ -70,6 +74,27 @@ class PeriodInbox:
         if not all(self._boxes.values()):
             return None
         return {n: b[max(b)] for n, b in self._boxes.items()}
+
+    def take(self, name: Hashable, ns: int, msg: Any, lockstep: bool, act: Act) -> None:
+        """A node's input callback, for either trigger.
+
+        ``lockstep``: store, and when the period of ``ns`` is complete run ``act`` on it, marking
+        it answered unless ``act`` returns False. Timer mode: keep only the newest inputs (the
+        timer calls :meth:`tick`).
+        """
+        got = self.put(name, ns, msg)
+        if not lockstep:
+            self.keep_latest()
+        elif got is not None and act(self.period(ns), ns, got):
+            self.done(ns)
+
+    def tick(self, clock_input: Hashable, stamp_ns: Callable[[Any], int], act: Act) -> None:
+        """A node's timer callback: ``act`` on the newest inputs, once every kind has arrived;
+        the period is that of ``clock_input``'s stamp (``stamp_ns(message)``)."""
+        got = self.latest()
+        if got is not None:
+            ns = stamp_ns(got[clock_input])
+            act(self.period(ns), ns, got)
 
     def keep_latest(self) -> None:
         """Drop all but the newest input of each kind (timer mode keeps no backlog)."""

@@ -54,3 +54,38 @@ def test_timer_mode_keeps_only_the_newest():
 def test_period_must_be_positive():
     with pytest.raises(ValueError, match='period_ns must be positive'):
         PeriodInbox(('a',), 0)
+
+
+def test_take_runs_the_step_once_per_period_and_retries_a_refusal():
+    box = PeriodInbox(('a', 'b'), T)
+    calls = []
+    answers = iter([False, True])
+
+    def act(k, ns, got):
+        calls.append((k, ns, dict(got)))
+        return next(answers)
+
+    box.take('a', 2 * T, 'a2', True, act)
+    assert calls == []
+    box.take('b', 2 * T, 'b2', True, act)  # complete: refused (False), so offered again
+    box.take('b', 2 * T, 'b2 again', True, act)  # answered this time
+    box.take('a', 2 * T, 'a2 again', True, act)  # re-published: ignored
+    assert [c[0] for c in calls] == [2, 2]
+    assert calls[1][2] == {'a': 'a2', 'b': 'b2 again'}
+
+
+def test_timer_trigger_acts_on_the_newest_inputs():
+    box = PeriodInbox(('a', 'b'), T)
+    calls = []
+
+    def act(k, ns, got):
+        calls.append((k, got))
+        return True
+
+    box.take('a', 1 * T, {'ns': 1 * T}, False, act)
+    box.tick('a', lambda m: m['ns'], act)
+    assert calls == []  # 'b' has never arrived
+    box.take('b', 1 * T, {'ns': 1 * T}, False, act)
+    box.take('a', 3 * T, {'ns': 3 * T}, False, act)
+    box.tick('a', lambda m: m['ns'], act)
+    assert calls == [(3, {'a': {'ns': 3 * T}, 'b': {'ns': 1 * T}})]
