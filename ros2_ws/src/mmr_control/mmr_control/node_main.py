@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 
@@ -11,6 +12,15 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 __all__ = ['spin_node']
+
+#: Set once SIGINT or SIGTERM arrived: from then on an error out of rclpy is the shutdown.
+_stopping = False
+
+
+def _on_stop_signal(signum, frame) -> None:
+    global _stopping
+    _stopping = True
+    raise KeyboardInterrupt
 
 
 def spin_node(
@@ -23,9 +33,13 @@ def spin_node(
 
     A ``ValueError`` while building the node is a bad parameter: one line ``<prog>: <message>``
     on stderr and exit code 1, nothing left running. A signal can land inside a take or a
-    publish, which then raises: that is the shutdown, not a fault; anything else raised while
-    the context is up is a real error and propagates.
+    publish: the KeyboardInterrupt then surfaces from pybind11 as a RuntimeError ("Unable to
+    convert call argument"). Such an error after SIGINT/SIGTERM is the shutdown, not a fault;
+    anything else raised while the context is up is a real error and propagates.
     """
+    # Installed before rclpy.init, so rclpy's own handlers chain to these.
+    signal.signal(signal.SIGINT, _on_stop_signal)
+    signal.signal(signal.SIGTERM, _on_stop_signal)
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -38,7 +52,7 @@ def spin_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        if rclpy.ok():
+        if rclpy.ok() and not _stopping:
             raise
     finally:
         node.destroy_node()
