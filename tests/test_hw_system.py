@@ -26,7 +26,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from mmr_control.model import MMRModel
-from mmr_control.qos import STATE, STATUS
+from mmr_control.qos import STATUS
 from mmr_control.scenario import Scenario
 from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
@@ -34,7 +34,6 @@ from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import BaseRadio
 from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
-from mmr_msgs.msg import ObjectState
 
 pytestmark = pytest.mark.system
 
@@ -67,13 +66,20 @@ class Probe(Node):
     def __init__(self, context) -> None:
         super().__init__('hw_system_probe', context=context)
         self.diag: list[DiagnosticArray] = []
-        self.obj: list[ObjectState] = []
         self.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, STATUS)
-        self.create_subscription(ObjectState, '/object/state', self._on_obj, STATE)
 
-    def _on_obj(self, m: ObjectState) -> None:
-        if len(self.obj) < 50:  # the first ones: before the controllers move the arms
-            self.obj.append(m)
+
+def _first_object_state(bag):
+    """The first /object/state of the run's bag. mmr run starts the trajectory only once the
+    recorder listens, so this one precedes any motion (this test's own probe may discover the
+    hw node later than that on a busy machine: seen in CI)."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/object/state']
+        for conn, _, raw in reader.messages(connections=conns):
+            return reader.deserialize(raw, conn.msgtype)
+    raise AssertionError('no /object/state in the bag')
 
 
 def _values(arr: DiagnosticArray, name: str) -> dict[str, str]:
@@ -135,7 +141,7 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
         t0 = time.monotonic()
         cli = subprocess.Popen(
             [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_exp', '--backend', 'hw']
-            + ['--hw-config', str(hw_yaml), '--duration', str(DURATION), '--no-record']
+            + ['--hw-config', str(hw_yaml), '--duration', str(DURATION)]
             + ['--out', str(out)],
             env=ros_env,
             stdout=subprocess.PIPE,
@@ -161,10 +167,10 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
     logs = '\n'.join(f'--- {p.name}\n{p.read_text()[-3000:]}' for p in (out / 'logs').glob('*'))
     assert proc.returncode == 0, f'{proc.stdout}\n{proc.stderr}\n{logs}'
     metrics = json.loads((out / 'metrics.json').read_text())
-    # Every node (hw, coordinator, both controllers) exited cleanly.
+    # Every node (hw, coordinator, both controllers, the recorder) exited cleanly.
     assert metrics['complete'] is True
     codes = metrics['exit_codes']
-    assert len(codes) == 4 and set(codes.values()) == {0}, codes
+    assert len(codes) == 5 and set(codes.values()) == {0}, codes
     # The controllers ran on the hardware inputs: their controller_state reached the watcher
     # (deadline misses are counted per controller), and reference/state pairs were matched.
     assert sorted(metrics['deadline_misses_controllers']) == ['mmr1', 'mmr2']
@@ -185,8 +191,7 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
 
     # /object/state from robot 1's forward kinematics: at the start the arms hold the start
     # configuration, so it is the trajectory's start pose (servo ticks: 2 pi / 4096 rad).
-    assert probe.obj, 'no /object/state received'
-    first = probe.obj[0]
+    first = _first_object_state(out / 'bag')
     assert first.source == 'forward_kinematics' and first.header.frame_id == 'world'
     start = scenario.object_start_pose()
     p = first.pose.position
