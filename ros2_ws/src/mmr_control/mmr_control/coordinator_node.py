@@ -84,10 +84,17 @@ class CoordinatorNode(Node):
         self.robots = sc.robot_names
         placements = [pin.SE3(_rpy(*r.grasp[3:]), np.array(r.grasp[:3])) for r in sc.robots]
         grasp = Grasp([(p.rotation, p.translation) for p in placements])
-        F_int_d = internal_force_reference(grasp, sc.internal_force.get('lambda_d'))
+        # F_int^d is the published reference even when the law does not control it
+        # (internal_force.enabled: false, Fig. 5.13a).
+        self.F_int_d = internal_force_reference(grasp, sc.internal_force.get('lambda_d'))
         # The law's object level from the registry (docs/laws.md).
         self.core = make_object_policy(
-            sc.law, placements, nominal_object_params(sc.params), sc.gains, F_int_d
+            sc.law,
+            placements,
+            nominal_object_params(sc.params),
+            sc.gains,
+            self.F_int_d,
+            internal_force_control=sc.internal_force.get('enabled', True),
         )
         self.trajectory = sc.trajectory()
         self.phase = 'waiting'
@@ -198,7 +205,7 @@ class CoordinatorNode(Node):
         se3_to_pose(pin.SE3(desired.rotation, desired.position), obj.pose)
         array_to_twist(desired.twist, obj.twist)
         array_to_accel(desired.twist_dot, obj.accel)
-        obj.internal_force_desired = [float(x) for x in self.core.F_int_d]
+        obj.internal_force_desired = [float(x) for x in self.F_int_d]
         self._pub_obj.publish(obj)
         for i, r in enumerate(self.robots):
             m = ContactReference()

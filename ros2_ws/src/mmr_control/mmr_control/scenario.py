@@ -376,7 +376,8 @@ def _finite(v: Any) -> bool:
 
 
 def _check_internal_force(internal: dict, n: int, fail) -> None:
-    allowed = {'lambda_d', 'enabled', 'K_f', 'lambda_f'}
+    # The loop's gains (K_f, K_p, K_lambda, lambda_f) are the law's, in its gain set.
+    allowed = {'lambda_d', 'enabled'}
     unknown = sorted(set(internal) - allowed)
     if unknown:
         raise fail(f'internal_force: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
@@ -389,9 +390,8 @@ def _check_internal_force(internal: dict, n: int, fail) -> None:
                 f'internal_force.lambda_d: expected 3 or 6(N-1) = {6 * (n - 1)} numbers, '
                 f'got {lam!r}'
             )
-    for key in ('K_f', 'lambda_f'):
-        if key in internal:
-            _positive(internal[key], f'internal_force.{key}', fail)
+    if not isinstance(internal.get('enabled', True), bool):
+        raise fail(f'internal_force.enabled: expected true or false, got {internal["enabled"]!r}')
 
 
 def load_gain_sets() -> dict[str, dict[str, dict[str, Any]]]:

@@ -55,12 +55,16 @@ class Law:
         ``robot(model, gains)`` -> the robot-level controller.
     object_policy : callable
         ``object_policy(placements, object_params, gains, F_int_d)`` -> the object level.
+    force_gain : str or None
+        The gain that closes the law's internal-force loop (zeroed, with F_int^d, when a
+        scenario turns internal-force control off); None: the law has no such loop.
     """
 
     name: str
     thesis: str
     robot: RobotFactory
     object_policy: ObjectFactory
+    force_gain: str | None = None
 
 
 def _vdc_object(law: str) -> ObjectFactory:
@@ -85,7 +89,7 @@ def _smc_robot(variant: str) -> RobotFactory:
 
 
 REGISTRY: dict[str, Law] = {
-    'vdc': Law('vdc', 'Ch. 4.4 (4.15)-(4.24)', VDCRobotController, _vdc_object('vdc')),
+    'vdc': Law('vdc', 'Ch. 4.4 (4.15)-(4.24)', VDCRobotController, _vdc_object('vdc'), 'K_f'),
     'computed_torque': Law(
         'computed_torque',
         'Ch. 4.6/6.4 baseline',
@@ -98,6 +102,7 @@ REGISTRY: dict[str, Law] = {
             'Ch. 7.3 ' + ('(7.24)' if variant == 'conventional' else '(7.30), (7.36)'),
             _smc_robot(variant),
             _smc_object(feedforward=variant == 'conventional'),
+            'K_lambda',  # (7.21)
         )
         for name, variant in VARIANTS.items()
     },
@@ -106,6 +111,7 @@ REGISTRY: dict[str, Law] = {
         'Ch. 5.4 (5.11)-(5.33)',
         VDCLyapunovRobotController,
         VDCLyapunovObjectPolicy,
+        'K_p',  # (5.29)
     ),
 }
 
@@ -131,6 +137,18 @@ def make_object_policy(
     object_params: RigidBodyParams,
     gains: Mapping[str, float],
     internal_force_desired: np.ndarray,
+    internal_force_control: bool = True,
 ):
-    """The object-level policy of ``law`` (the coordinator's core)."""
-    return get_law(law).object_policy(placements, object_params, gains, internal_force_desired)
+    """The object-level policy of ``law`` (the coordinator's core).
+
+    ``internal_force_control=False`` (a scenario's ``internal_force: {enabled: false}``, the
+    first test of Ch. 5.5, Fig. 5.13a): position control only. The policy gets F_int^d = 0 and
+    the law's :attr:`Law.force_gain` = 0, so it neither feeds forward nor feeds back the
+    internal force; the caller still publishes F_int^d as the reference it is measured against.
+    """
+    entry = get_law(law)
+    if not internal_force_control:
+        internal_force_desired = np.zeros_like(np.asarray(internal_force_desired, float))
+        if entry.force_gain is not None:
+            gains = {**gains, entry.force_gain: 0.0}
+    return entry.object_policy(placements, object_params, gains, internal_force_desired)

@@ -1,0 +1,71 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The laws of Ch. 5–7 through the real graph (``mmr run``, lockstep, 30 % mismatch).
+
+* Every registered law beyond the Ch. 4 pair (which test_closed_loop runs) carries the object
+  along the whole Ch. 4 simulation trajectory with two robots: position RMS < 10 mm after 2 s,
+  the grasp kept.
+* Fig. 5.13: on ch5_sim2 (λ_Id = [5, 0, 0]) with ``vdc_lyapunov``, the measured internal force
+  tracks its reference; with internal-force control off (``internal_force: {enabled: false}``)
+  the position is as good but the internal force is not held.
+"""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from mmr_control.laws import REGISTRY
+
+pytestmark = pytest.mark.system
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
+CH4_PAIR = ('vdc', 'computed_torque')
+
+
+def _run(args: list[str], out: pathlib.Path, env: dict) -> dict:
+    proc = subprocess.run(
+        [sys.executable, '-m', 'mmr_bringup.cli', 'run', *args, '--no-record', '--out', str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    metrics = json.loads((out / 'metrics.json').read_text())
+    print(f'\n{" ".join(args)}: ' + json.dumps({k: metrics.get(k) for k in _KEYS}))
+    return metrics
+
+
+_KEYS = ('position_rms_m', 'position_max_m', 'orientation_rms_rad', 'internal_force_rms_n')
+
+
+@pytest.mark.parametrize('law', [n for n in REGISTRY if n not in CH4_PAIR])
+def test_every_law_carries_the_ch4_object(law, tmp_path, ros_env):
+    m = _run(['ch4_sim', '--law', law], tmp_path / 'run', ros_env)
+    assert m['complete'] is True
+    assert m['duration_s'] == pytest.approx(22.0, abs=0.05)
+    assert m['position_rms_m'] < 0.010, m  # after 2 s (metrics.json's settle)
+    assert m['grasp_error_max_m'] < 1e-3, m
+
+
+def test_internal_force_control_holds_the_internal_force_fig_5_13(tmp_path, ros_env):
+    on = _run(['ch5_sim2', '--law', 'vdc_lyapunov', '--duration', '8'], tmp_path / 'on', ros_env)
+    d = yaml.safe_load((SCENARIOS / 'ch5_sim2.yaml').read_text())
+    assert d['internal_force']['lambda_d'] == [5.0, 0.0, 0.0]
+    d['internal_force']['enabled'] = False
+    off_yaml = tmp_path / 'ch5_sim2_off.yaml'
+    off_yaml.write_text(yaml.safe_dump(d))
+    args = [str(off_yaml), '--law', 'vdc_lyapunov', '--duration', '8']
+    off = _run(args, tmp_path / 'off', ros_env)
+    # Fig. 5.9: the position is as good either way ...
+    assert on['position_rms_m'] < 0.005 and off['position_rms_m'] < 0.005
+    assert off['position_rms_m'] < 1.5 * on['position_rms_m'] + 2e-4
+    # ... Fig. 5.13b: with the loop the internal force follows F_I^d (the proportional (5.29)
+    # holds K_p / (1 + K_p) of it: 0.77 N of the 10 N at K_p = 12) ...
+    assert on['internal_force_rms_n'] < 2.0
+    # ... Fig. 5.13a: without it the object is not squeezed as asked.
+    assert off['internal_force_rms_n'] > 5.0 * on['internal_force_rms_n']
