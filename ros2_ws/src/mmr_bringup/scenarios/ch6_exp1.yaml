@@ -7,7 +7,7 @@ thesis: Ch. 6.4, Figs. 6.6-6.7
 params: mob_ets
 law: vdc
 # Simulated Mob_ETS: the mob_ets_sim gain set (docs/control.md); on the robots use ch4_exp.
-gains: {vdc: mob_ets_sim, computed_torque: ch4_exp, sliding_mode: ch7_exp, sliding_mode_wang: ch7_exp, sliding_mode_conventional: ch7_exp, vdc_lyapunov: mob_ets_sim}
+gains: {vdc: mob_ets_sim, computed_torque: ch4_exp, sliding_mode: ch7_exp, sliding_mode_wang: ch7_exp, sliding_mode_conventional: ch7_exp, vdc_lyapunov: mob_ets_sim, backstepping: mob_ets_sim}
 duration: 42.0
 # The travel is mostly along y here: the hands grasp the +-x faces so that, with the platforms
 # backing along the travel, the waists stay inside the MX-64T range (+-2.6 rad).

@@ -6,7 +6,7 @@ thesis: Ch. 7.5, Figs. 7.10-7.11
 params: mob_ets
 law: vdc
 # Simulated Mob_ETS: the mob_ets_sim gain set (docs/control.md); on the robots use ch4_exp.
-gains: {vdc: mob_ets_sim, computed_torque: ch4_exp, sliding_mode: ch7_exp, sliding_mode_wang: ch7_exp, sliding_mode_conventional: ch7_exp, vdc_lyapunov: mob_ets_sim}
+gains: {vdc: mob_ets_sim, computed_torque: ch4_exp, sliding_mode: ch7_exp, sliding_mode_wang: ch7_exp, sliding_mode_conventional: ch7_exp, vdc_lyapunov: mob_ets_sim, backstepping: mob_ets_sim}
 duration: 42.0
 robots:
   - {name: mmr1, grasp: [0.0, -0.2, 0.0, 0.0, 0.0, 1.5707963267948966]}

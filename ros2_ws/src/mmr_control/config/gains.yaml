@@ -156,3 +156,41 @@ vdc_lyapunov:
     K_lambda: 0.5
     rho_theta: 0.01
     lambda_f: 4.0    # 1 - lambda_f T (1 + K_p) = 0.74 at T = 5 ms
+
+# Ch. 6.3 adaptive backstepping on the virtual decomposition, (6.15)-(6.30). Ch. 6 prints no
+# gain values (Ch. 6.4 is the Mob_ETS experiment without numbers), so every number is CHOSEN
+# (docs/laws.md): the gains Ch. 6 shares with Ch. 4 take the Ch. 4.5 values (K_1^o = K_lambda,
+# K_2^o = K_o, K_2^B = K_B, K_a, rho's, K_f, lambda_f), the sign gains K_3 are new.
+# boundary_layer = 0 is the printed sign(); > 0 replaces it by tanh(s/eps) (or sat(s/eps) with
+# boundary_layer_shape: sat), eps in the units of e_2 [m/s, rad/s].
+backstepping:
+  _required: [K1_o, K2_o, K3_o, rho_o, K2_B, K3_B, K_a, rho_B, rho_a]
+  _optional: [K2_v, K3_v, K_f, lambda_f, boundary_layer, boundary_layer_shape]
+  ch6_sim:
+    K1_o: 5.0        # (6.19) object pose gain [1/s] CHOSEN (Ch. 4.5 K_lambda)
+    K2_o: 50.0       # (6.21) object velocity gain [N.s/m] CHOSEN (Ch. 4.5 K_o)
+    K3_o: 1.0        # (6.21) object sign gain [N] CHOSEN
+    rho_o: 0.7       # (6.21) object adaptation CHOSEN (Ch. 4.5)
+    K2_B: 25.0       # (6.26) body velocity gain [N.s/m] / [N.m.s/rad] CHOSEN (Ch. 4.5 K_B)
+    K3_B: 0.5        # (6.26) body sign gain [N] / [N.m] CHOSEN
+    K_a: 15.0        # (6.29) actuator velocity gain [N.m.s/rad] CHOSEN (Ch. 4.5)
+    rho_B: 0.8       # (6.26) CHOSEN (Ch. 4.5)
+    rho_a: 0.8       # (6.29) CHOSEN (Ch. 4.5)
+    K_f: 0.001       # (6.15) [m/(N.s)] CHOSEN (as vdc/ch4_sim)
+    lambda_f: 20.0   # (6.16) [1/s] CHOSEN (as vdc/ch4_sim)
+    boundary_layer: 0.0  # the printed sign()
+  # The lab robot's parameter set in simulation (5 ms): vdc/mob_ets_sim's K_B, K_a, K_o, K_f for
+  # K_2^B, K_a, K_2^o, K_f (docs/control.md), the sign gains / 100. CHOSEN.
+  mob_ets_sim:
+    K1_o: 5.0
+    K2_o: 0.5
+    K3_o: 0.01
+    rho_o: 0.7
+    K2_B: 0.25
+    K3_B: 0.005
+    K_a: 0.15
+    rho_B: 0.8
+    rho_a: 0.8
+    K_f: 0.0
+    lambda_f: 20.0
+    boundary_layer: 0.0

@@ -33,6 +33,7 @@ LAWS: tuple[str, ...] = (
     'sliding_mode_wang',
     'sliding_mode_conventional',
     'vdc_lyapunov',
+    'backstepping',
 )
 
 _PARAMETER_SETS = ('thesis_sim', 'mob_ets')

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from mmr_control.laws.backstepping import BacksteppingObjectPolicy, BacksteppingRobotController
 from mmr_control.laws.sliding_mode import (
     VARIANTS,
     SlidingModeObjectPolicy,
@@ -112,6 +113,13 @@ REGISTRY: dict[str, Law] = {
         VDCLyapunovRobotController,
         VDCLyapunovObjectPolicy,
         'K_p',  # (5.29)
+    ),
+    'backstepping': Law(
+        'backstepping',
+        'Ch. 6.3 (6.15)-(6.30)',
+        BacksteppingRobotController,
+        BacksteppingObjectPolicy,
+        'K_f',  # (6.15)
     ),
 }
 
