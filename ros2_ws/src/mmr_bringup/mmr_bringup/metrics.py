@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['METRIC_KEYS', 'rotation_angle', 'tracking_metrics']
+__all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'tracking_metrics']
 
 #: Keys every metrics.json has (issue: closed-loop acceptance).
 METRIC_KEYS = (
@@ -98,6 +98,43 @@ def tracking_metrics(
     return out
 
 
+def control_chatter(
+    series: Mapping[str, tuple[np.ndarray, np.ndarray]], settle: float = 2.0
+) -> float:
+    """Control chatter [N·m]: the mean absolute change of a joint torque command between
+    successive control periods, over every joint of every robot, after ``settle`` (the measure
+    of the Ch. 7 comparison, Fig. 7.8).
+
+    Parameters
+    ----------
+    series : mapping
+        Per robot ``(t, tau)``: command stamps (K,) [s] on the run's time axis and the torques
+        (K, n) [N·m], in any order (sorted here). Only pairs one control period apart count (the
+        period is the median stamp spacing), so a lost command never counts as a jump.
+    settle : float
+        Pairs with their first command before ``settle`` [s] are left out.
+
+    Returns
+    -------
+    float
+        NaN when no pair is left.
+    """
+    jumps = []
+    for t, tau in series.values():
+        t = np.asarray(t, dtype=float)
+        tau = np.asarray(tau, dtype=float)
+        if t.size < 2:
+            continue
+        order = np.argsort(t, kind='stable')
+        t, tau = t[order], tau[order]
+        dt = np.diff(t)
+        period = float(np.median(dt))
+        ok = (t[:-1] >= settle) & (dt > 0.5 * period) & (dt < 1.5 * period)
+        jumps.append(np.abs(np.diff(tau, axis=0))[ok].reshape(-1))
+    flat = np.concatenate(jumps) if jumps else np.zeros(0)
+    return float(flat.mean()) if flat.size else float('nan')
+
+
 def summary_table(metrics: Mapping[str, Any]) -> str:
     """A short fixed-width table of the headline metrics, for the terminal."""
     rows = [
@@ -105,6 +142,7 @@ def summary_table(metrics: Mapping[str, Any]) -> str:
         ('object position max', metrics.get('position_max_m'), 1000.0, 'mm'),
         ('orientation RMS', metrics.get('orientation_rms_rad'), 1.0, 'rad'),
         ('internal force RMS', metrics.get('internal_force_rms_n'), 1.0, 'N'),
+        ('control chatter', metrics.get('control_chatter_nm'), 1.0, 'N.m/step'),
         ('grasp error max', metrics.get('grasp_error_max_m'), 1000.0, 'mm'),
         ('deadline misses', metrics.get('deadline_misses'), 1.0, ''),
         ('real-time factor', metrics.get('real_time_factor'), 1.0, 'x'),

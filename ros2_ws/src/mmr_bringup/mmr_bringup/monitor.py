@@ -20,13 +20,14 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from mmr_bringup.metrics import tracking_metrics
+from mmr_bringup.metrics import control_chatter, tracking_metrics
 from mmr_control import qos
 from mmr_control.grasp import Grasp
 from mmr_control.scenario import Scenario
 from mmr_msgs.msg import (
     ControllerState,
     CoordinatorStatus,
+    JointEffortCommand,
     ObjectReference,
     ObjectState,
     SimStatus,
@@ -73,6 +74,7 @@ class _Series:
     ref: dict = field(default_factory=dict)  # stamp -> (p (3,), R (3,3), F_int^d)
     state: dict = field(default_factory=dict)  # stamp -> (p, R)
     wrench: dict = field(default_factory=dict)  # stamp -> {robot: (6,)}
+    effort: dict = field(default_factory=dict)  # robot -> {stamp: τ (n,)}
 
 
 class RunMonitor(Node):
@@ -115,6 +117,12 @@ class RunMonitor(Node):
                 WrenchStamped, f'/{r}/ee_wrench', lambda m, r=r: self._on_wrench(r, m), qos.STATE
             )
             self.create_subscription(
+                JointEffortCommand,
+                f'/{r}/effort_command',
+                lambda m, r=r: self._on_effort(r, m),
+                qos.COMMAND,
+            )
+            self.create_subscription(
                 ControllerState,
                 f'/{r}/controller_state',
                 lambda m, r=r: self._on_ctrl(r, m),
@@ -128,7 +136,7 @@ class RunMonitor(Node):
             return False
         topics = ['/object/reference', '/object/state']
         for r in self.robots:
-            topics += [f'/{r}/ee_wrench', f'/{r}/controller_state']
+            topics += [f'/{r}/ee_wrench', f'/{r}/controller_state', f'/{r}/effort_command']
         if any(self.count_publishers(t) == 0 for t in topics):
             return False
         # The recorder subscribes to what it discovers; it is there when it listens to the
@@ -181,6 +189,9 @@ class RunMonitor(Node):
         self.series.wrench.setdefault(_stamp_ns(m.header), {})[robot] = np.array(
             [f.x, f.y, f.z, t.x, t.y, t.z]
         )
+
+    def _on_effort(self, robot: str, m: JointEffortCommand) -> None:
+        self.series.effort.setdefault(robot, {})[_stamp_ns(m.header)] = np.array(m.effort)
 
     def _on_ctrl(self, robot: str, m: ControllerState) -> None:
         self.controller_seen.add(robot)
@@ -246,6 +257,17 @@ class RunMonitor(Node):
                 fint[keep].reshape(int(keep.sum()), -1, 6)[:, :, :3].reshape(int(keep.sum()), -1)
             )
             out['internal_force_rms_n'] = float(np.sqrt(np.mean(np.sum(forces**2, axis=1))))
+        out['control_chatter_nm'] = control_chatter(
+            {
+                r: (
+                    np.array([(k - t0) * 1e-9 for k in e]),
+                    np.array([v for v in e.values()]),
+                )
+                for r, e in self.series.effort.items()
+                if e and len({v.size for v in e.values()}) == 1
+            },
+            settle=settle,
+        )
         s = self.sim_status
         out['grasp_error_max_m'] = float(s.grasp_error_max) if s is not None else float('nan')
         sim_misses = int(sum(s.missed_commands)) if s is not None else 0

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from mmr_bringup.metrics import rotation_angle
+from mmr_bringup.metrics import control_chatter, rotation_angle
 from mmr_bringup.report_data import (
     ReportError,
     RunData,
@@ -32,6 +32,7 @@ from mmr_bringup.report_data import (
     read_run,
     run_metrics,
     stderr_progress,
+    unique_efforts,
 )
 
 __all__ = ['Figure', 'ReportResult', 'TABLE_ROWS', 'build_report', 'report_run', 'run_report']
@@ -46,6 +47,7 @@ TABLE_ROWS: tuple[tuple[str, str, float, str], ...] = (
     ('position RMS, first / last fifth [mm]', 'position_rms_first_last', 1000.0, 'pair'),
     ('orientation RMS [rad]', 'orientation_rms_rad', 1.0, '.4g'),
     ('internal-force RMS [N]', 'internal_force_rms_n', 1.0, '.4g'),
+    ('control chatter [N·m/step]', 'control_chatter_nm', 1.0, '.4g'),
     ('grasp error max [mm]', 'grasp_error_max_m', 1000.0, '.4g'),
     ('deadline misses', 'deadline_misses', 1.0, 'd'),
     ('real-time factor', 'real_time_factor', 1.0, '.3g'),
@@ -321,6 +323,97 @@ def fig_efforts(run: RunData, out: Path) -> Figure | None:
     return Figure(name, f'{run.label}: joint torque commands [N·m] of each robot against time.')
 
 
+def _first_common_robot(runs: Sequence[RunData]) -> str | None:
+    common = set(runs[0].robots).intersection(*(set(r.robots) for r in runs[1:]))
+    return min(common, key=lambda r: (len(r), r)) if common else None
+
+
+def fig_efforts_overlay(runs: Sequence[RunData], out: Path, settle: float) -> Figure | None:
+    """Several runs: one robot's joint torques overlaid per joint, with each run's chatter (the
+    torque chattering the Ch. 7 comparison is about)."""
+    if len(runs) < 2:
+        return None
+    robot = _first_common_robot(runs)
+    if robot is None or any(not r.robot[robot].effort.size for r in runs):
+        return None
+    names = runs[0].robot[robot].effort_names
+    if any(r.robot[robot].effort_names != names for r in runs):
+        return None
+    plt = _plt()
+    rows, cols = _grid(len(names))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
+    fig.set_layout_engine('constrained')
+    styles = ['-', '--', '-.', ':']
+    for k, (run, c) in enumerate(zip(runs, _colors(len(runs)), strict=True)):
+        rs = run.robot[robot]
+        chatter = control_chatter({robot: unique_efforts(rs)}, settle=settle)
+        for j, ax in enumerate(axes.flat[: len(names)]):
+            ax.plot(
+                rs.effort_t,
+                rs.effort[:, j],
+                styles[k % 4],
+                color=c,
+                lw=0.9,
+                label=f'{run.label} (chatter {chatter:.3g} N·m/step)' if j == 0 else run.label,
+            )
+    for ax, jn in zip(axes.flat, names, strict=False):
+        ax.set_title(jn, fontsize=9)
+        ax.set_ylabel('torque [N·m]', fontsize=8)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(names) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel('time [s]')
+    axes[0, 0].legend(fontsize=6)
+    fig.suptitle(f'Joint torque commands of {robot}, overlaid by run (cf. thesis Fig. 7.8)')
+    name = _save(fig, out, 'efforts_overlay.png')
+    return Figure(
+        name,
+        f'Joint torque commands [N·m] of {robot} per joint, overlaid by run; the legend gives each '
+        f'run\'s control chatter (mean |Δτ| per control period after {settle:g} s, this robot).',
+    )
+
+
+def fig_surfaces_overlay(runs: Sequence[RunData], out: Path) -> Figure | None:
+    """Several runs of laws with a sliding surface (signals named ``…/s_…``): one robot's surface
+    components overlaid (Fig. 7.8: proposed vs conventional sliding mode)."""
+    if len(runs) < 2:
+        return None
+    robot = _first_common_robot(runs)
+    if robot is None:
+        return None
+    names = [n for n in runs[0].robot[robot].signal_names if n.rpartition('/')[2].startswith('s_')]
+    names = [n for n in names if all(n in r.robot[robot].signal_names for r in runs[1:])]
+    if not names or any(not r.robot[robot].signals.size for r in runs):
+        return None
+    plt = _plt()
+    rows, cols = _grid(len(names))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
+    fig.set_layout_engine('constrained')
+    styles = ['-', '--', '-.', ':']
+    for k, (run, c) in enumerate(zip(runs, _colors(len(runs)), strict=True)):
+        rs = run.robot[robot]
+        for ax, n in zip(axes.flat, names, strict=False):
+            i = rs.signal_names.index(n)
+            ax.plot(rs.signal_t, rs.signals[:, i], styles[k % 4], color=c, lw=0.9, label=run.label)
+    for ax, n in zip(axes.flat, names, strict=False):
+        ax.set_title(n, fontsize=9)
+        ax.set_ylabel(f'[{_signal_unit(n)}]', fontsize=8)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(names) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel('time [s]')
+    axes[0, 0].legend(fontsize=6)
+    fig.suptitle(f'Sliding surfaces of {robot}, overlaid by run (cf. thesis Fig. 7.8)')
+    name = _save(fig, out, 'surfaces_overlay.png')
+    return Figure(name, f'Sliding-surface components of {robot} against time, overlaid by run.')
+
+
 def _signal_unit(name: str) -> str:
     """Unit of a controller signal from its name (ControllerState.signal_names)."""
     entry = name.split('/', 1)[-1]
@@ -567,6 +660,11 @@ def build_report(
         ('tracking_errors', lambda: fig_errors(runs, out, settle)),
         ('internal_forces', lambda: fig_internal_forces(runs, out)),
     ]
+    if len(runs) > 1:
+        jobs += [
+            ('efforts_overlay', lambda: fig_efforts_overlay(runs, out, settle)),
+            ('surfaces_overlay', lambda: fig_surfaces_overlay(runs, out)),
+        ]
     for run in runs:
         for robot in run.robots:
             jobs.append(

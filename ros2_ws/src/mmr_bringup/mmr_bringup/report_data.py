@@ -33,7 +33,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from mmr_bringup.metrics import tracking_metrics
+from mmr_bringup.metrics import control_chatter, tracking_metrics
 from mmr_control.grasp import Grasp
 from mmr_control.scenario import Scenario, ScenarioError
 
@@ -50,6 +50,7 @@ __all__ = [
     'read_run',
     'run_metrics',
     'stderr_progress',
+    'unique_efforts',
 ]
 
 #: Topics the report reads (the rest of the bag is skipped without deserialising it).
@@ -66,6 +67,7 @@ METRIC_TOLERANCES: dict[str, float] = {
     'position_max_m': 1e-6,
     'orientation_rms_rad': 1e-6,
     'internal_force_rms_n': 1e-6,
+    'control_chatter_nm': 1e-6,
     'grasp_error_max_m': 1e-6,
     'deadline_misses': 0.0,
     'real_time_factor': 0.1,
@@ -548,6 +550,13 @@ def _sim_real_time_factor(sim_t: np.ndarray, rtf: np.ndarray) -> float:
     return float(dt[good].sum() / np.sum(dt[good] / r[1:][good]))
 
 
+def unique_efforts(rs: RobotSeries) -> tuple[np.ndarray, np.ndarray]:
+    """A robot's torque commands with one per stamp, the last received (as the run's monitor
+    keeps them): ``(t (K,), tau (K, n))``."""
+    d = dict(zip(rs.effort_t.tolist(), rs.effort, strict=True))
+    return np.array(list(d), dtype=float), np.array(list(d.values())).reshape(len(d), -1)
+
+
 def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
     """The metrics of ``metrics.json``, from the bag.
 
@@ -566,6 +575,8 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
         ``grasp_error_max_m`` — largest ``/sim/status.grasp_error_max`` [m];
         ``deadline_misses`` — the controllers' last ``deadline_misses`` summed, plus the sim's
         missed commands [-]; ``real_time_factor`` [-] (:func:`_sim_real_time_factor`);
+        ``control_chatter_nm`` [N·m] (:func:`~mmr_bringup.metrics.control_chatter` of every
+        robot's ``effort_command``, :func:`unique_efforts`);
         ``duration_s``; ``scenario``, ``law``, ``robots``.
 
     Raises
@@ -586,6 +597,9 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
         out['internal_force_rms_n'] = float(np.sqrt(np.mean(np.sum(forces**2, axis=1))))
     else:
         out['internal_force_rms_n'] = float('nan')
+    out['control_chatter_nm'] = control_chatter(
+        {r: unique_efforts(rs) for r, rs in data.robot.items() if rs.effort.size}, settle=settle
+    )
     out['grasp_error_max_m'] = (
         float(np.max(data.grasp_error_max)) if data.grasp_error_max.size else float('nan')
     )

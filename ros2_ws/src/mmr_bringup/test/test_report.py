@@ -197,13 +197,15 @@ def make_run(
                     ),
                     ns,
                 )
-            tau = np.sin(k * DT + np.arange(6) + i)
-            tr['effort'].setdefault(i, []).append(tau)
-            bag.write(
-                f'/mmr{i + 1}/effort_command',
-                Cmd(header=bag.header(ns), step=k, name=JOINTS, effort=tau),
-                ns,
-            )
+            tau = np.sin(k * DT + np.arange(6) + i) + (0.3 if k % 2 else 0.0)  # a chatter
+            if not (i == 1 and k % 29 == 3):  # an mmr2 command lost: no jump across the gap
+                tr['effort'].setdefault(i, []).append(tau)
+                tr.setdefault('effort_k', {}).setdefault(i, []).append(k)
+                bag.write(
+                    f'/mmr{i + 1}/effort_command',
+                    Cmd(header=bag.header(ns), step=k, name=JOINTS, effort=tau),
+                    ns,
+                )
             theta = (1.0 + i + 0.01 * k) * np.arange(1, 7) if law == 'vdc' else np.zeros(0)
             tr['theta'].setdefault(i, []).append(theta)
             named = k % NAMES_EVERY == 0
@@ -259,7 +261,14 @@ def expected_metrics(tr: dict, settle: float = 2.0) -> dict:
     ang = tr['a'][keep]
     fk = keep & tr['wrench_ok']
     ferr = (F_INT_D - tr['F_int'][fk])[:, :3]  # force rows of F_int^d - F_int, N = 2
+    jumps = []
+    for i in range(2):
+        ks, tau = tr['effort_k'][i], tr['effort'][i]
+        for a in range(len(ks) - 1):
+            if ks[a + 1] == ks[a] + 1 and tr['t'][ks[a]] >= settle:
+                jumps.extend(np.abs(tau[a + 1] - tau[a]))
     return {
+        'control_chatter_nm': float(np.mean(jumps)),
         'position_rms_m': math.sqrt(np.mean(pos**2)),
         'position_max_m': pos.max(),
         'orientation_rms_rad': math.sqrt(np.mean(ang**2)),
@@ -304,6 +313,7 @@ def test_metrics_from_bag_equal_the_known_signals(runs):
         'position_max_m',
         'orientation_rms_rad',
         'internal_force_rms_n',
+        'control_chatter_nm',
         'grasp_error_max_m',
         'real_time_factor',
     ):
@@ -419,6 +429,8 @@ def test_report_vdc_vs_computed_torque(runs):
     assert not any(f.startswith('parameters_ch4_sim_computed_torque') for f in files)  # no θ̂
     assert 'signals_ch4_sim_computed_torque_mmr1.png' in files
     assert 'efforts_ch4_sim_computed_torque.png' in files
+    # Several runs: torques and sliding surfaces overlaid (Fig. 7.8).
+    assert {'efforts_overlay.png', 'surfaces_overlay.png'} <= set(files)
     for f in files:
         _check_png(root / 'out_cmp' / f)
     md = res.markdown.read_text()
@@ -428,6 +440,8 @@ def test_report_vdc_vs_computed_torque(runs):
     # The table's position RMS is the one computed from the known signals.
     rms = [expected_metrics(t)['position_rms_m'] * 1000 for t in (tr_v, tr_c)]
     assert f'| position RMS [mm] | {rms[0]:.4g} | {rms[1]:.4g} |' in md
+    ch = [expected_metrics(t)['control_chatter_nm'] for t in (tr_v, tr_c)]
+    assert f'| control chatter [N·m/step] | {ch[0]:.4g} | {ch[1]:.4g} |' in md
 
 
 def test_find_bag_accepts_run_folder_bag_and_mcap(runs):
@@ -455,3 +469,17 @@ def test_bag_without_object_state_is_one_clear_error(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('mmr report: ') and '/object/state' in err[0]
     assert not (run / 'report' / 'report.md').exists()
+
+
+def test_control_chatter_counts_only_successive_periods():
+    from mmr_bringup.metrics import control_chatter
+
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 7.0])  # period 1, one command lost at 5
+    tau = np.array([[0.0], [5.0], [1.0], [2.0], [4.0], [100.0], [101.0]])
+    # After settle 1: pairs (1,2) 4, (2,3) 1, (3,4) 2, (6,7) 1; (4,6) spans the gap.
+    assert control_chatter({'a': (t, tau)}, settle=1.0) == pytest.approx(2.0)
+    shuffled = np.random.default_rng(0).permutation(len(t))
+    assert control_chatter({'a': (t[shuffled], tau[shuffled])}, settle=1.0) == pytest.approx(2.0)
+    two = control_chatter({'a': (t, tau), 'b': (t, 2 * tau)}, settle=1.0)
+    assert two == pytest.approx(3.0)  # every joint of every robot, averaged
+    assert math.isnan(control_chatter({'a': (t, tau)}, settle=10.0))
