@@ -67,7 +67,9 @@ METRIC_TOLERANCES: dict[str, float] = {
     'position_max_m': 1e-6,
     'orientation_rms_rad': 1e-6,
     'internal_force_rms_n': 1e-6,
-    'control_chatter_nm': 1e-6,
+    # The run's monitor (a Python subscriber of KEEP_LAST 10) can lose a few of the 500 Hz
+    # commands under load (measured: 0.2 % apart on a 3 s ch4_sim run); lost ones drop pairs.
+    'control_chatter_nm': 0.02,
     'grasp_error_max_m': 1e-6,
     'deadline_misses': 0.0,
     'real_time_factor': 0.1,
