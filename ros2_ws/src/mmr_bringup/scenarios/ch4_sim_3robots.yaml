@@ -15,7 +15,7 @@ gains:
   sliding_mode_wang: ch7_sim
   sliding_mode_conventional: ch7_sim
   vdc_lyapunov: ch5_sim_reduced
-  backstepping: {K1_o: 5.0, K2_o: 50.0, K3_o: 1.0, rho_o: 0.7, K2_B: 25.0, K3_B: 0.5, K_a: 15.0, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
+  backstepping: {K1_o: 5.0, K2_o: 50.0, K3_o: 0.2, rho_o: 0.7, K2_B: 25.0, K3_B: 0.1, K_a: 15.0, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
 # 500 Hz, as ch4_sim (docs/control.md).
 control_period: 0.002
 duration: 22.0

@@ -64,7 +64,7 @@ computed_torque:
 # gamma'_i(t) = gamma_prime exp(-t/tau_gamma), the initial bound estimates a_hat_0, lambda_f.
 sliding_mode:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
   ch7_sim: &smc_ch7_sim
     K_p: 50.0          # (7.22) [1/s]
     K_lambda: 25.0     # (7.21) internal-force feedback [-]
@@ -96,19 +96,48 @@ sliding_mode:
     a_hat_0: 0.0
     lambda_f: 20.0
 
+  # The printed simulation set where it holds in this sampled simulation (500 Hz, PyBullet
+  # ground contact), CHOSEN where it does not (docs/laws.md, measured): the printed K = 10
+  # diverges (the sign term through J^T makes the driven wheels slip); K = 1, and the driven
+  # wheel torques saturated at 10 N.m, below the traction mu N r = 11 N.m of the least loaded
+  # wheel of ch4_sim at rest (N = 7.6 N, mu = 1.5, r = 1 m). delta_0 = 0.2 with a_hat_4,5(0) = 30
+  # (the order of the arm's and object's weight at the hand, ~60 N) gives the (7.30) robust term
+  # a small-signal gain sum(a psi^2)/delta = 300 N.s/m; gamma = [0.1 x 3, 3 x 2]: slow, because
+  # while a wheel is at its traction limit s cannot reach 0 and a faster (7.36) winds a_hat up
+  # without bound (gamma_4,5 = 30: a_4 = 662 and divergence on ch7_sim_slow, measured); leakage
+  # gamma'_0 gamma T = 0.005 < 1, and gamma gamma'_0 tau_gamma = 0.48 (a_hat(0) is not leaked away).
+  ch7_sim_sampled: &smc_ch7_sim_sampled
+    K_p: 50.0          # printed
+    K_lambda: 25.0     # printed
+    K_s: 50.0          # printed
+    K: 1.0             # CHOSEN (printed 10 diverges)
+    beta: 0.1          # printed
+    gamma_prime: 0.8   # printed
+    s_q: 0.05          # [m/s] CHOSEN
+    bump_order: 2      # CHOSEN
+    gamma: [0.1, 0.1, 0.1, 3.0, 3.0]  # CHOSEN
+    tau_gamma: 0.2     # [s] CHOSEN
+    delta_0: 0.2       # CHOSEN
+    tau_delta: 1000.0  # [s] CHOSEN: delta stays ~0.2 over a run
+    a_hat_0: [0.0, 0.0, 0.0, 30.0, 30.0]  # CHOSEN
+    lambda_f: 20.0     # CHOSEN
+    wheel_torque_max: 10.0  # [N.m] CHOSEN: traction limit of the driven wheels
+
 # (7.30) without the reaching term (Wang et al. 2004); the same gains (K unused).
 sliding_mode_wang:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
   ch7_sim: *smc_ch7_sim
   ch7_exp: *smc_ch7_exp
+  ch7_sim_sampled: *smc_ch7_sim_sampled
 
 # (7.24): the nominal model A_m^T psi_m with the conventional reaching law K sign(s).
 sliding_mode_conventional:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
   ch7_sim: *smc_ch7_sim
   ch7_exp: *smc_ch7_exp
+  ch7_sim_sampled: *smc_ch7_sim_sampled
 
 # Ch. 5.4 adaptive VDC with the Lyapunov proof, (5.11)-(5.33). Printed (Ch. 5.5 simulation):
 # Gamma = diag(250), K_p = diag(125), K_lambda = 5, lambda_Id = [5, 0, 0]; (Ch. 5.6 experiment,
@@ -166,31 +195,42 @@ vdc_lyapunov:
 backstepping:
   _required: [K1_o, K2_o, K3_o, rho_o, K2_B, K3_B, K_a, rho_B, rho_a]
   _optional: [K2_v, K3_v, K_f, lambda_f, boundary_layer, boundary_layer_shape]
-  ch6_sim:
+  # The printed sign(). K_3 CHOSEN: with K3_B = 0.5, K3_o = 1 the 2 ms loop diverges at 18.3 s
+  # on ch4_sim (measured, docs/laws.md); these (/5) carry the 22 s at 0.48 mm RMS.
+  ch6_sim: &bs_ch6_sim
     K1_o: 5.0        # (6.19) object pose gain [1/s] CHOSEN (Ch. 4.5 K_lambda)
     K2_o: 50.0       # (6.21) object velocity gain [N.s/m] CHOSEN (Ch. 4.5 K_o)
-    K3_o: 1.0        # (6.21) object sign gain [N] CHOSEN
+    K3_o: 0.2        # (6.21) object sign gain [N] CHOSEN
     rho_o: 0.7       # (6.21) object adaptation CHOSEN (Ch. 4.5)
     K2_B: 25.0       # (6.26) body velocity gain [N.s/m] / [N.m.s/rad] CHOSEN (Ch. 4.5 K_B)
-    K3_B: 0.5        # (6.26) body sign gain [N] / [N.m] CHOSEN
+    K3_B: 0.1        # (6.26) body sign gain [N] / [N.m] CHOSEN
     K_a: 15.0        # (6.29) actuator velocity gain [N.m.s/rad] CHOSEN (Ch. 4.5)
     rho_B: 0.8       # (6.26) CHOSEN (Ch. 4.5)
     rho_a: 0.8       # (6.29) CHOSEN (Ch. 4.5)
     K_f: 0.001       # (6.15) [m/(N.s)] CHOSEN (as vdc/ch4_sim)
     lambda_f: 20.0   # (6.16) [1/s] CHOSEN (as vdc/ch4_sim)
     boundary_layer: 0.0  # the printed sign()
+  # ch6_sim with the boundary layer tanh(e_2 / 0.02): the sign terms' chatter (mean |tau_k -
+  # tau_k-1| 1.44 N.m with sign) falls to 0.022 N.m (vdc: 0.017) on ch4_sim (measured). CHOSEN:
+  # eps = 0.05 with K_3 x 5 makes a period-2 burst at 11-15 s (K_3/eps adds to K_2 on the
+  # marginal wheel loop, docs/control.md).
+  ch6_sim_bl:
+    <<: *bs_ch6_sim
+    boundary_layer: 0.02  # [m/s, rad/s] CHOSEN
   # The lab robot's parameter set in simulation (5 ms): vdc/mob_ets_sim's K_B, K_a, K_o, K_f for
-  # K_2^B, K_a, K_2^o, K_f (docs/control.md), the sign gains / 100. CHOSEN.
+  # K_2^B, K_a, K_2^o, K_f (docs/control.md). CHOSEN (docs/laws.md): on the simulated Mob_ETS
+  # (1e-4 kg.m^2 links, no rotor inertia) any sign() term diverges (K3_B = 1e-4: at 5.6 s on
+  # ch6_exp1, measured), so this set has a boundary layer and small K_3.
   mob_ets_sim:
     K1_o: 5.0
     K2_o: 0.5
     K3_o: 0.01
     rho_o: 0.7
     K2_B: 0.25
-    K3_B: 0.005
+    K3_B: 0.0005
     K_a: 0.15
     rho_B: 0.8
     rho_a: 0.8
     K_f: 0.0
     lambda_f: 20.0
-    boundary_layer: 0.0
+    boundary_layer: 0.05
