@@ -3,7 +3,8 @@
 
     mmr list
     mmr run SCENARIO [--law L] [--robots N] [--duration S] [--out DIR] [--backend sim|hw]
-                     [--hw-config FILE] [--realtime] [--gui] [--no-record] [--report]
+                     [--hw-config FILE] [--wrench-source measured|observer] [--realtime] [--gui]
+                     [--no-record] [--report]
     mmr report DIR_OR_BAG... [--out OUT]
 
 ``mmr run`` starts the backend (sim or hw), the coordinator and one controller per robot as
@@ -39,7 +40,7 @@ from mmr_bringup.metrics import summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.scenarios import shipped_scenarios
-from mmr_control.scenario import LAWS, Scenario, ScenarioError
+from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 
 __all__ = ['main', 'executable_path']
 
@@ -171,7 +172,12 @@ def run(args: argparse.Namespace) -> int:
     """``mmr run``: returns the process exit code."""
     try:
         path = scenario_path(args.scenario)
-        scenario = Scenario.load(path, law=args.law, robots=args.robots, duration=args.duration)
+        # The lab robots have no force sensor (the hw node publishes a zero ee_wrench): there the
+        # contact wrenches come from the controllers' force observers unless told otherwise.
+        source = args.wrench_source or ('observer' if args.backend == 'hw' else None)
+        scenario = Scenario.load(
+            path, law=args.law, robots=args.robots, duration=args.duration, wrench_source=source
+        )
     except (ScenarioError, FileNotFoundError) as exc:
         print(f'mmr run: {exc}', file=sys.stderr)
         return 2
@@ -362,6 +368,12 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--duration', type=float, help='run length [s] (default: the scenario\'s)')
     p_run.add_argument('--out', help='output folder (default: runs/<scenario>-<law>-<time>)')
     p_run.add_argument('--backend', choices=BACKENDS, default='sim')
+    p_run.add_argument(
+        '--wrench-source',
+        choices=WRENCH_SOURCES,
+        help="contact wrenches: the backend's ee_wrench or the force observer's estimate "
+        "(default: the scenario's; observer with --backend hw)",
+    )
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
     p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')

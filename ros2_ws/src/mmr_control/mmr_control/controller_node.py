@@ -3,7 +3,12 @@
 
 Inputs: ``joint_states``, ``odom`` (the backend), ``contact_reference`` (the coordinator) and
 ``ee_wrench`` (for the recorded wrench error). Output: ``effort_command`` every control period
-and ``controller_state``.
+and ``controller_state``; and, on every new joint state, ``ee_wrench_estimate``: the force
+observer's estimate of the wrench the hand exerts on the object (Alcocer et al. 2003,
+:mod:`mmr_control.force_observer`, docs/observer.md), from the joint state and odometry alone
+(stamped like them), so the coordinator can pair it with period k before this node's law runs on
+period k. In lockstep the observer takes the joint state and odometry of the same stamp; with a
+timer each new joint state with the newest odometry.
 
 Triggering (parameter ``trigger``):
 * ``lockstep`` (the sim's lockstep mode, default): the law runs once per control period k, as
@@ -26,6 +31,7 @@ from sensor_msgs.msg import JointState
 
 from mmr_control import qos
 from mmr_control.conversions import (
+    array_to_wrench,
     joint_arrays,
     pose_to_se3,
     set_stamp_ns,
@@ -34,6 +40,7 @@ from mmr_control.conversions import (
     wrench_to_array,
     yaw_of_quaternion,
 )
+from mmr_control.force_observer import observer_for
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_robot_controller
 from mmr_control.model import MMRModel
@@ -87,12 +94,21 @@ class ControllerNode(Node):
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
         self._inbox = PeriodInbox(('joint_states', 'odom', 'contact_reference'), self.period_ns)
         self._wrench: WrenchStamped | None = None
+        # The force observer runs on every new joint state (its applied efforts are the torque
+        # held over the period before it; the last command if the backend gives no efforts).
+        self.observer = observer_for(self.scenario, robot)
+        self._obs_inbox = PeriodInbox(('joint_states', 'odom'), self.period_ns)
+        self._odom: Odometry | None = None
+        self._obs_ns: int | None = None
+        self._estimate: WrenchStamped | None = None
+        self._last_tau = np.zeros(len(ACTUATED_JOINTS))
         self.deadline_misses = 0
         self._steps = 0
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self._pub_state = self.create_publisher(
             ControllerState, 'controller_state', qos.CONTROLLER_STATE
         )
+        self._pub_estimate = self.create_publisher(WrenchStamped, 'ee_wrench_estimate', qos.STATE)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
         self.create_subscription(
@@ -108,9 +124,11 @@ class ControllerNode(Node):
 
     # -- inputs -----------------------------------------------------------------------------------
     def _on_js(self, m: JointState) -> None:
+        self._observer_input('joint_states', m)
         self._take('joint_states', m)
 
     def _on_odom(self, m: Odometry) -> None:
+        self._observer_input('odom', m)
         self._take('odom', m)
 
     def _on_ref(self, m: ContactReferenceMsg) -> None:
@@ -118,6 +136,39 @@ class ControllerNode(Node):
 
     def _on_wrench(self, m: WrenchStamped) -> None:
         self._wrench = m
+
+    def _observer_input(self, name: str, m) -> None:
+        """Feed the force observer; a re-published state of a period re-publishes its estimate."""
+        ns = stamp_ns(m.header)
+        if self._obs_ns is not None and ns <= self._obs_ns:
+            if name == 'joint_states' and ns == self._obs_ns and self._estimate is not None:
+                self._pub_estimate.publish(self._estimate)
+            return
+        if self.trigger == 'lockstep':
+            got = self._obs_inbox.put(name, ns, m)
+            if got is not None:
+                self._obs_inbox.done(ns)
+                self._observe(ns, got['joint_states'], got['odom'])
+        elif name == 'odom':
+            self._odom = m
+        elif self._odom is not None:
+            self._observe(ns, m, self._odom)
+
+    def _observe(self, ns: int, js: JointState, odom: Odometry) -> None:
+        """One force-observer sample: η = (v, ω) of the odometry and the arm rates."""
+        q, qd = joint_arrays(js, self._index)
+        tw = odom.twist.twist
+        eta = np.concatenate([[tw.linear.x, tw.angular.z], qd[2:]])
+        tau = _efforts(js, self._index)
+        dt = self.period if self._obs_ns is None else (ns - self._obs_ns) * 1e-9
+        F = self.observer.update(q, eta, self._last_tau if tau is None else tau, dt)
+        self._obs_ns = ns
+        m = WrenchStamped()
+        set_stamp_ns(m.header, ns)
+        m.header.frame_id = f'{self.robot}/grasp'
+        array_to_wrench(F, m.wrench)
+        self._estimate = m
+        self._pub_estimate.publish(m)
 
     def _take(self, name: str, m) -> None:
         self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
@@ -144,6 +195,7 @@ class ControllerNode(Node):
             pose_desired=pose_to_se3(ref_msg.pose_desired),
         )
         tau = self.law.step(RobotState(base, q, qd), ref, self.period)
+        self._last_tau = np.asarray(tau, dtype=float).copy()
         cmd = JointEffortCommand()
         set_stamp_ns(cmd.header, ns)
         cmd.step = k
@@ -165,10 +217,10 @@ class ControllerNode(Node):
         m.orientation_error = [float(x) for x in e[3:]]
         m.signals = [float(x) for x in self.law.signals]
         m.signal_names = list(self.law.signal_names) if self._steps % _NAMES_EVERY == 0 else []
-        if self._wrench is not None:
-            m.wrench_error = [
-                float(x) for x in ref.wrench_required - wrench_to_array(self._wrench.wrench)
-            ]
+        # The wrench error against the source the coordinator uses (scenario wrench_source).
+        w = self._estimate if self.scenario.wrench_source == 'observer' else self._wrench
+        if w is not None:
+            m.wrench_error = [float(x) for x in ref.wrench_required - wrench_to_array(w.wrench)]
         th = self.law.theta_hat()
         m.theta_hat = [float(x) for x in th]
         m.theta_names = self.law.theta_names() if self._steps % _NAMES_EVERY == 0 else []
@@ -176,6 +228,18 @@ class ControllerNode(Node):
         m.deadline_misses = self.deadline_misses
         self._pub_state.publish(m)
         self._steps += 1
+
+
+def _efforts(js: JointState, index: dict[str, int]) -> np.ndarray | None:
+    """Applied efforts [N·m] in ``index`` order, or None unless every joint has a finite one."""
+    if len(js.effort) != len(js.name):
+        return None
+    tau = np.full(len(index), np.nan)
+    for name, e in zip(js.name, js.effort, strict=True):
+        i = index.get(name)
+        if i is not None:
+            tau[i] = e
+    return tau if np.all(np.isfinite(tau)) else None
 
 
 def main(args=None) -> None:

@@ -3,7 +3,9 @@
 
 Loads the scenario, waits until every robot is up (its controller subscribes to its contact
 reference and the backend publishes its state), then runs the trajectory: every control
-period, from ``/object/state`` and the robots' ``ee_wrench``, the object level of the law
+period, from ``/object/state`` and the robots' contact wrenches (``/mmr<i>/ee_wrench``, or with the
+scenario's ``wrench_source: observer`` the controllers' ``/mmr<i>/ee_wrench_estimate``,
+docs/observer.md), the object level of the law
 (from :data:`mmr_control.laws.REGISTRY`; for ``vdc``
 :class:`mmr_control.object_control.ObjectController`) gives each robot its required contact
 twist and wrench, published on ``/mmr<i>/contact_reference``; the desired object motion and the
@@ -114,9 +116,14 @@ class CoordinatorNode(Node):
             CoordinatorStatus, '/coordinator/status', qos.STATUS
         )
         self.create_subscription(ObjectState, '/object/state', self._on_state, qos.STATE)
+        # The contact wrenches: measured by the backend, or the controllers' force observers.
+        wrench_topic = 'ee_wrench_estimate' if sc.wrench_source == 'observer' else 'ee_wrench'
         for r in self.robots:
             self.create_subscription(
-                WrenchStamped, f'/{r}/ee_wrench', lambda m, r=r: self._on_wrench(r, m), qos.STATE
+                WrenchStamped,
+                f'/{r}/{wrench_topic}',
+                lambda m, r=r: self._on_wrench(r, m),
+                qos.STATE,
             )
         self.create_service(Trigger, '~/start', self._srv_start)
         self.create_service(Trigger, '~/stop', self._srv_stop)
@@ -127,7 +134,8 @@ class CoordinatorNode(Node):
         )
         self.get_logger().info(
             f'scenario {sc.name}: {len(self.robots)} robots, law {sc.law}, '
-            f'{sc.duration:g} s, trigger {self.trigger}'
+            f'{sc.duration:g} s, trigger {self.trigger}, contact wrenches from /<robot>/'
+            f'{wrench_topic}'
         )
 
     # -- robots up? -------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +23,15 @@ import yaml
 
 from mmr_control.trajectory import ObjectTrajectory, check_workspace, trajectory_from_config
 
-__all__ = ['LAWS', 'Scenario', 'ScenarioRobot', 'ScenarioError', 'load_gain_sets']
+__all__ = [
+    'LAWS',
+    'OBSERVER_MODELS',
+    'WRENCH_SOURCES',
+    'Scenario',
+    'ScenarioRobot',
+    'ScenarioError',
+    'load_gain_sets',
+]
 
 #: Control laws the controller node implements (``controller`` parameter ``law``).
 LAWS: tuple[str, ...] = (
@@ -52,7 +60,16 @@ _TOP_KEYS = {
     'workspace',
     'world',
     'domain_id',
+    'wrench_source',
+    'observer',
 }
+#: Contact-wrench sources of the coordinator (``wrench_source``; docs/observer.md).
+WRENCH_SOURCES: tuple[str, ...] = ('measured', 'observer')
+#: Models of the force observer: the controllers' nominal URDF, or the simulated plant
+#: (``world.truth`` scales applied: a perfectly identified model).
+OBSERVER_MODELS: tuple[str, ...] = ('nominal', 'truth')
+#: Defaults of the ``observer`` section: K_I [1/s] and the model (nominal | truth).
+_OBSERVER_DEFAULTS: dict[str, Any] = {'bandwidth': 50.0, 'model': 'nominal'}
 #: Keys of the ``world`` section the scenario owns itself (not to be repeated there).
 _WORLD_OWNED = ('params', 'robots', 'object', 'control_period')
 
@@ -101,6 +118,11 @@ class Scenario:
     workspace: Mapping[str, Any]
     world: Mapping[str, Any]
     source: str = '<dict>'
+    #: Where the coordinator takes the contact wrenches from: ``measured`` (``/mmr<i>/ee_wrench``)
+    #: or ``observer`` (``/mmr<i>/ee_wrench_estimate``, the controllers' force observer).
+    wrench_source: str = 'measured'
+    #: The force observer every controller runs: ``bandwidth`` K_I [1/s], ``model``.
+    observer: Mapping[str, Any] = field(default_factory=lambda: dict(_OBSERVER_DEFAULTS))
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -111,6 +133,7 @@ class Scenario:
         law: str | None = None,
         robots: int | None = None,
         duration: float | None = None,
+        wrench_source: str | None = None,
     ) -> Scenario:
         """Read and validate a scenario file, with the ``mmr run`` overrides applied.
 
@@ -127,7 +150,14 @@ class Scenario:
                 data = yaml.safe_load(f)
         except yaml.YAMLError as exc:
             raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
-        return cls.from_dict(data, source=str(path), law=law, robots=robots, duration=duration)
+        return cls.from_dict(
+            data,
+            source=str(path),
+            law=law,
+            robots=robots,
+            duration=duration,
+            wrench_source=wrench_source,
+        )
 
     @classmethod
     def from_dict(
@@ -138,6 +168,7 @@ class Scenario:
         law: str | None = None,
         robots: int | None = None,
         duration: float | None = None,
+        wrench_source: str | None = None,
     ) -> Scenario:
         """Validate a scenario mapping; see :meth:`load`."""
 
@@ -180,6 +211,10 @@ class Scenario:
                 f'world: {owned} are given at the top level of the scenario (params, robots, '
                 f'trajectory start, control_period), not in world'
             )
+        source_ = data.get('wrench_source', 'measured') if wrench_source is None else wrench_source
+        if source_ not in WRENCH_SOURCES:
+            raise fail(f'wrench_source: {source_!r} is not one of {list(WRENCH_SOURCES)}')
+        observer = _observer(data.get('observer') or {}, fail)
         return cls(
             name=str(data['name']),
             description=str(data.get('description', '')),
@@ -196,6 +231,8 @@ class Scenario:
             workspace=workspace,
             world=world,
             source=source,
+            wrench_source=source_,
+            observer=observer,
         )
 
     # -- derived ----------------------------------------------------------------------------------
@@ -236,6 +273,8 @@ class Scenario:
             'internal_force': copy.deepcopy(dict(self.internal_force)),
             'workspace': copy.deepcopy(dict(self.workspace)),
             'world': copy.deepcopy(dict(self.world)),
+            'wrench_source': self.wrench_source,
+            'observer': dict(self.observer),
         }
 
     def travel_heading(self) -> float:
@@ -374,6 +413,20 @@ def _finite(v: Any) -> bool:
         return math.isfinite(float(v))
     except (TypeError, ValueError):
         return False
+
+
+def _observer(spec: Any, fail) -> dict[str, Any]:
+    """The ``observer`` section: ``{bandwidth: K_I [1/s] > 0, model: nominal | truth}``."""
+    if not isinstance(spec, Mapping):
+        raise fail(f'observer: expected a mapping {{bandwidth, model}}, got {spec!r}')
+    unknown = sorted(set(spec) - set(_OBSERVER_DEFAULTS))
+    if unknown:
+        raise fail(f'observer: unknown key(s) {unknown}; allowed: {sorted(_OBSERVER_DEFAULTS)}')
+    out = dict(_OBSERVER_DEFAULTS, **spec)
+    out['bandwidth'] = _positive(out['bandwidth'], 'observer.bandwidth', fail)
+    if out['model'] not in OBSERVER_MODELS:
+        raise fail(f"observer.model: {out['model']!r} is not one of {list(OBSERVER_MODELS)}")
+    return out
 
 
 def _check_internal_force(internal: dict, n: int, fail) -> None:
