@@ -6,7 +6,7 @@ description: Ch. 4 simulation, VDC coordinated control, 30 % parameter mismatch
 thesis: Ch. 4.5, Figs. 4.7-4.8
 params: thesis_sim
 law: vdc
-gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim, sliding_mode_wang: ch7_sim, sliding_mode_conventional: ch7_sim, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
+gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim_sampled, sliding_mode_wang: ch7_sim_sampled, sliding_mode_conventional: ch7_sim_sampled, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
 # 500 Hz: at 200 Hz the sampled loop of this large robot (1 m wheels, 1 kg.m^2 links) is
 # unstable with the thesis gains, for VDC and computed torque alike (docs/control.md).
 control_period: 0.002

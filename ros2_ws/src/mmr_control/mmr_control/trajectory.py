@@ -190,22 +190,35 @@ class VelocityTrajectory(ObjectTrajectory):
                         \\cos t + 0.01 \\cos t]^T
 
     (x, y, z, β) rates in [m/s] and [rad/s]. ``scale`` multiplies the translational rates and
-    ``yaw_scale`` the yaw rate (1 and 1 reproduce the thesis). The velocity is analytic; the
+    ``yaw_scale`` the yaw rate (1 and 1 reproduce the thesis). ``ramp`` > 0 [s] multiplies the
+    rates by the septic time scaling r(t) of :class:`PointToPoint` over [0, ramp] (r = 1 after):
+    the printed ẋ_od(0) = [0, 1, 0, 1.01] is a velocity step, which robots starting at rest
+    cannot follow (0 reproduces the print). The velocity is analytic; the
     position is its integral, tabulated once on a 1 ms grid with Simpson's rule and interpolated
     with cubic Hermite polynomials whose end slopes are the exact velocity (error O(h⁴)).
     """
 
     _GRID = 1e-3
 
-    def __init__(self, start, duration: float, scale: float = 1.0, yaw_scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        start,
+        duration: float,
+        scale: float = 1.0,
+        yaw_scale: float = 1.0,
+        ramp: float = 0.0,
+    ) -> None:
         self.x0 = _vec4(start, 'start')
         if not (math.isfinite(duration) and duration > 0.0):
             raise ValueError(
                 f'trajectory duration must be a positive number of seconds, got {duration!r}'
             )
+        if not (math.isfinite(ramp) and 0.0 <= ramp < duration):
+            raise ValueError(f'trajectory ramp must be in [0, duration) seconds, got {ramp!r}')
         self.duration = float(duration)
         self.scale = float(scale)
         self.yaw_scale = float(yaw_scale)
+        self.ramp = float(ramp)
         n = int(math.ceil(self.duration / self._GRID))
         self._t = np.linspace(0.0, n * self._GRID, n + 1)
         v = self._vel(self._t)
@@ -218,7 +231,11 @@ class VelocityTrajectory(ObjectTrajectory):
         t = np.asarray(t, dtype=float)
         u = np.sin(t) + math.pi / 2.0
         k = self.scale
-        return np.array([k * np.cos(u), k * np.sin(u), 0.0 * t, self.yaw_scale * 1.01 * np.cos(t)])
+        r = np.array([_septic(float(ti), self.ramp)[0] if self.ramp > 0 else 1.0 for ti in t.flat])
+        r = r.reshape(t.shape)
+        return r * np.array(
+            [k * np.cos(u), k * np.sin(u), 0.0 * t, self.yaw_scale * 1.01 * np.cos(t)]
+        )
 
     def _derivs(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         u = math.sin(t) + math.pi / 2.0
@@ -236,6 +253,10 @@ class VelocityTrajectory(ObjectTrajectory):
         j = np.array(
             [k * (-cu * ct**2 + su * st), k * (-su * ct**2 - cu * st), 0.0, -ky * 1.01 * ct]
         )
+        if self.ramp > 0.0 and t < self.ramp:
+            # The septic start r(t): (r v)' = r' v + r a, (r v)'' = r'' v + 2 r' a + r j.
+            r, dr, ddr, _ = _septic(t, self.ramp)
+            v, a, j = r * v, dr * v + r * a, ddr * v + 2.0 * dr * a + r * j
         return v, a, j
 
     def sample(self, t: float) -> TrajectorySample:
@@ -284,7 +305,7 @@ def trajectory_from_config(cfg: dict) -> ObjectTrajectory:
 
     ``{type: point_to_point, start: [x, y, z, yaw], goal: [...], duration: T}``,
     ``{type: sinusoid_y, ..., amplitude: A, periods: n}`` or
-    ``{type: velocity_ch7, start: [...], duration: T, scale: 1, yaw_scale: 1}``.
+    ``{type: velocity_ch7, start: [...], duration: T, scale: 1, yaw_scale: 1, ramp: 0}``.
     A missing or unknown key is a ValueError naming it.
     """
     if not isinstance(cfg, dict):
@@ -298,7 +319,7 @@ def trajectory_from_config(cfg: dict) -> ObjectTrajectory:
         | (
             {'periods'}
             if kind == 'sinusoid_y'
-            else {'scale', 'yaw_scale'}
+            else {'scale', 'yaw_scale', 'ramp'}
             if kind == 'velocity_ch7'
             else set()
         )
@@ -313,7 +334,11 @@ def trajectory_from_config(cfg: dict) -> ObjectTrajectory:
         )
     if kind == 'velocity_ch7':
         return VelocityTrajectory(
-            cfg['start'], cfg['duration'], cfg.get('scale', 1.0), cfg.get('yaw_scale', 1.0)
+            cfg['start'],
+            cfg['duration'],
+            cfg.get('scale', 1.0),
+            cfg.get('yaw_scale', 1.0),
+            cfg.get('ramp', 0.0),
         )
     return PointToPoint(
         cfg['start'],

@@ -206,3 +206,59 @@ def test_object_policy_internal_force_law_7_21():
     F_int = grasp.internal_force(refs.wrench_required.reshape(-1))
     np.testing.assert_allclose(F_int, expected, atol=1e-9)
     np.testing.assert_allclose(grasp.net_wrench(refs.wrench_required.reshape(-1)), 0, atol=1e-9)
+
+
+def test_psi_1_is_the_desired_acceleration_not_the_reference_one(model):
+    # ψ_1 = ‖V̇_ed‖ (docs/laws.md): a pose error (which puts K_p ė into V̇_er) leaves it unchanged.
+    rng = np.random.default_rng(3)
+    st = _state(rng, model)
+    q = model.configuration(st.base, st.q)
+    dV_d = np.array([0.3, -0.2, 0.1, 0.0, 0.05, -0.1])
+    X = model.frame_placement('grasp', q)
+    for offset in (np.zeros(3), np.array([0.02, -0.01, 0.03])):
+        X_d = pin.SE3(X.rotation, X.translation + offset)
+        ref = ContactReference(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), dV_d, X_d)
+        c = SlidingModeRobotController(model, _smc_gains(), 'bump')
+        c.step(st, ref, 0.002)
+        # Expected: the norm of the V̇_ed passed in, whatever the pose error.
+        assert c.signals[12] == pytest.approx(np.linalg.norm(dV_d), rel=1e-12)
+
+
+@pytest.mark.parametrize('variant', ['bump', 'wang', 'conventional'])
+def test_wheel_torques_are_saturated_at_the_traction_limit_and_the_arm_is_not(model, variant):
+    rng = np.random.default_rng(8)
+    st = _state(rng, model)
+    V_d = 0.5 * rng.standard_normal(6)
+    ref = _ref_at_actual(model, st, V_d)
+    free = SlidingModeRobotController(model, _smc_gains(a_hat_0=5.0), variant)
+    tau_free = free.step(st, ref, 0.002).copy()
+    limit = 0.5 * np.abs(tau_free[:2]).min()  # both wheels beyond the limit
+    assert limit > 0.0
+    c = SlidingModeRobotController(model, _smc_gains(a_hat_0=5.0, wheel_torque_max=limit), variant)
+    tau = c.step(st, ref, 0.002)
+    # Expected: the unsaturated law's wheel torques clipped to ±limit, the arm's unchanged.
+    np.testing.assert_allclose(tau[:2], np.sign(tau_free[:2]) * limit, rtol=1e-12)
+    np.testing.assert_allclose(tau[2:], tau_free[2:], rtol=1e-12)
+    with pytest.raises(ValueError, match='wheel_torque_max'):
+        SlidingModeRobotController(model, _smc_gains(wheel_torque_max=0.0), variant)
+
+
+def test_sampled_gain_set_keeps_the_printed_gains_and_a_stable_leakage():
+    sets = load_gain_sets()
+    printed = sets['sliding_mode']['ch7_sim']
+    # The printed Ch. 7.4 values (thesis p. "The control gains ... are chosen as").
+    assert (printed['K_p'], printed['K_lambda'], printed['K_s'], printed['beta'], printed['K']) == (
+        50.0,
+        25.0,
+        50.0,
+        0.1,
+        10.0,
+    )
+    for law in ('sliding_mode', 'sliding_mode_wang', 'sliding_mode_conventional'):
+        g = sets[law]['ch7_sim_sampled']
+        for k in ('K_p', 'K_lambda', 'K_s', 'beta', 'gamma_prime'):
+            assert g[k] == printed[k], (law, k)
+        # Discrete leakage of (7.36): γ'_0 γ_i T < 1 keeps â from flipping sign (T = 2 ms).
+        assert 0.8 * max(g['gamma']) * 0.002 < 1.0
+        # One-period-delayed (7.21) loop through the (4.17) filter: |1 − λ_f T (1 + K_λ)| < 1.
+        assert abs(1.0 - g['lambda_f'] * 0.002 * (1.0 + g['K_lambda'])) < 1.0

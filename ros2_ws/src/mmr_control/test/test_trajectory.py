@@ -85,6 +85,25 @@ def test_velocity_trajectory_matches_thesis_rates_and_integral():
     np.testing.assert_allclose(s.x, [xs, ys, 1.0, yaw], atol=1e-9)
 
 
+def test_velocity_trajectory_ramp_starts_at_rest_and_is_the_print_after_it():
+    traj = VelocityTrajectory([2, 0.5, 1, 0], 12.0, scale=0.1, yaw_scale=0.1, ramp=2.0)
+    _fd_check(traj, np.random.default_rng(2).uniform(0.01, 11.99, 15), h=1e-5, atol=1e-5)
+    # Expected at t -> 0+: at rest (the septic ramp's first three derivatives vanish at 0).
+    s0 = traj.sample(1e-6)  # r ~ (t/2)^4, r' ~ t^3, r'' ~ t^2: 2.7e-12 m/s^3 for dddx
+    np.testing.assert_allclose([s0.dx, s0.ddx, s0.dddx], 0.0, atol=1e-11)
+    # Expected after the ramp: the printed rates of Ch. 7.4 times the scales.
+    t = 7.3
+    u = math.sin(t) + math.pi / 2
+    np.testing.assert_allclose(
+        traj.sample(t).dx, [0.1 * math.cos(u), 0.1 * math.sin(u), 0, 0.1 * 1.01 * math.cos(t)]
+    )
+    with pytest.raises(ValueError, match='ramp'):
+        VelocityTrajectory([0, 0, 1, 0], 12.0, ramp=12.0)
+    # The scenario key reaches the class.
+    cfg = {'type': 'velocity_ch7', 'start': [0, 0, 1, 0], 'duration': 5.0, 'ramp': 1.0}
+    assert trajectory_from_config(cfg).ramp == 1.0
+
+
 def test_twist_is_body_frame():
     traj = PointToPoint([0, 0, 1, 0], [1, 1, 1, math.pi / 2], 10.0)
     s = traj.sample(5.0)

@@ -26,9 +26,20 @@ of (7.19); the six actuated joints make J square). The object level
 Choices where the thesis is ambiguous (docs/laws.md):
 
 * ψ of (7.30)/(7.36): Assumption 7.2 bounds ``‖M V̇_er + C V_er + G + P‖`` by
-  ``a_1 ‖V̇_er‖ + (a_2 + a_3 ‖V_e‖) ‖V_er‖ + a_4 + a_5``, so ``ψ = [‖V̇_er‖, ‖V_er‖,
+  ``a_1 ‖V̇_er‖ + (a_2 + a_3 ‖V_e‖) ‖V_er‖ + a_4 + a_5``, so ``ψ = [‖V̇_ed‖, ‖V_er‖,
   ‖V_e‖ ‖V_er‖, 1, 1]`` — the version for which (7.35) holds (the thesis's (7.34) writes
-  ``‖V̇_e‖`` and ``‖V_e‖``, which the closed loop (7.25) does not contain).
+  ``‖V̇_e‖`` and ``‖V_e‖``, which the closed loop (7.25) does not contain). ψ_1 is the norm of
+  the desired acceleration V̇_ed, not of V̇_er = V̇_ed − K_p ė: ``‖V̇_er‖ ≤ ‖V̇_ed‖ + K_p ‖ė‖``
+  and the K_p ė part (K_p = 50 times a measured rate error) made ψ_1 a noise amplifier of
+  the robust term (the bound a_1 ‖V̇_er‖ ≤ a_1 ‖V̇_ed‖ + a_1 K_p ‖ė‖ is then carried by the
+  K_s s and a_2, a_3 terms).
+* Driven-wheel torques (``wheel_torque_max``): τ = J^T U maps a hand wrench to the wheels
+  through levers of 1–3 m (r = 1 m wheels, the arm d = 1 m behind the axle); a switching or
+  high-gain U then asks for more than the ground transmits, the wheels slip, the no-slip map in
+  J is wrong and the loop runs away (measured). The two wheel torques are saturated at the
+  traction limit μ N r of the least loaded wheel (a plant limit, not a control term; J^T U
+  equals the VDC distribution of (4.22), the hand wrench propagated to the platform and through
+  the no-slip map to the wheels, by virtual power).
 * H(s) of (7.31): printed ``β + (1 − β) h(|s|, 0, s_q)`` makes ``K/H`` largest (K/β) at s = 0,
   the opposite of what Remark 7.3 describes and of the ERL of Remark 7.4 (Fallaha et al. 2011,
   gain K at the surface, K/β far from it). Implemented: ``H = β + (1 − β)(1 − h(|s_j|, 0,
@@ -146,7 +157,8 @@ class SlidingModeRobotController(_Base):
         ``K_p`` [1/s] (7.22), ``K_s`` [N·s/m] (7.30), ``K`` [N] reaching gain, and for the
         bump/Wang variants ``beta``, ``s_q`` [m/s], ``bump_order``, ``gamma`` (γ_i of (7.36)),
         ``gamma_prime`` (γ'_0), ``tau_gamma`` [s], ``delta_0``, ``tau_delta`` [s], ``a_hat_0``
-        (the initial bound estimates, one number for all five).
+        (the initial bound estimates, one number for all five), and for every variant
+        ``wheel_torque_max`` [N·m] (the traction limit of the two driven wheels; default none).
     variant : {'bump', 'wang', 'conventional'}
     """
 
@@ -170,6 +182,11 @@ class SlidingModeRobotController(_Base):
         self.delta_0 = float(g.get('delta_0', 1.0))
         self.tau_delta = float(g.get('tau_delta', 10.0))
         self.a_hat = np.broadcast_to(np.asarray(g.get('a_hat_0', 0.0), dtype=float), (5,)).copy()
+        self.wheel_torque_max = float(g.get('wheel_torque_max', np.inf))
+        if not self.wheel_torque_max > 0.0:
+            raise ValueError(
+                f'wheel_torque_max must be positive [N.m], got {self.wheel_torque_max}'
+            )
         self.t = 0.0
         self.signal_names = (
             tuple(f'grasp/s_{c}' for c in _AXES)
@@ -203,7 +220,7 @@ class SlidingModeRobotController(_Base):
         U = -self.K_s * s + ref.wrench_required  # F^r carries ρ^T λ_Ir (7.21)
         psi = np.array(
             [
-                np.linalg.norm(dV_r),
+                np.linalg.norm(ref.twist_desired_dot),  # ‖V̇_ed‖ (module docstring)
                 np.linalg.norm(V_r),
                 np.linalg.norm(V) * np.linalg.norm(V_r),
                 1.0,
@@ -233,6 +250,8 @@ class SlidingModeRobotController(_Base):
         self.tau_ff = tau_ff  # the model term J^T A_m^T ψ_m of (7.24) (zero for (7.30))
         self.U = U  # end-effector wrench of (7.24)/(7.30) without the model term
         self.tau[:] = tau_ff + J.T @ U
+        # The driven wheels (η = [wheels, arm]) at their traction limit (module docstring).
+        self.tau[:2] = np.clip(self.tau[:2], -self.wheel_torque_max, self.wheel_torque_max)
         self.s = s
         self.qd_r = qd_r
         self.signals = np.concatenate([s, gain, psi])

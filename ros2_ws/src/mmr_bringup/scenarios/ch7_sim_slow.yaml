@@ -1,0 +1,27 @@
+# Thesis Ch. 7.4, the velocity-defined trajectory at a tenth of its speed: the printed
+# x_od' = [cos(sin t + pi/2), sin(sin t + pi/2), 0, cos t + 0.01 cos t] with the translational
+# rates and the yaw rate x 0.1 (0.1 m/s, yaw +-0.1 rad), started by a 2 s septic ramp, lambda_Id
+# = [5, 0, 0]. CHOSEN (docs/laws.md, measured): ch7_sim itself (1 m/s from rest, a velocity step
+# at t = 0, yaw +-1 rad, i.e. the outer hand at ~2 m/s) needs driven-wheel torques far beyond the
+# traction of this robot's wheels and diverges with every Ch. 7 law (and with vdc).
+name: ch7_sim_slow
+description: Ch. 7.4 velocity trajectory at 0.1 of its speed, 2 s ramp (the Ch. 7 comparison runs)
+thesis: Ch. 7.4, Figs. 7.5-7.8
+params: thesis_sim
+law: sliding_mode
+gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim_sampled, sliding_mode_wang: ch7_sim_sampled, sliding_mode_conventional: ch7_sim_sampled, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
+# 500 Hz, as ch7_sim (docs/control.md).
+control_period: 0.002
+duration: 12.0
+robots:
+  # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y (as ch7_sim).
+  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966]}
+  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966]}
+trajectory: {type: velocity_ch7, start: [2.0, 0.5, 1.0, 0.0], duration: 12.0, scale: 0.1, yaw_scale: 0.1, ramp: 2.0}
+internal_force: {lambda_d: [5.0, 0.0, 0.0]}
+workspace: {x: [0.0, 5.0], y: [-1.0, 12.0], z: [0.5, 1.5]}
+world:
+  truth:
+    # 30 % model mismatch, as ch7_sim.
+    mass_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
+    inertia_scale: {object: 1.3, link_1: 1.3, link_2: 1.3, link_3: 1.3, link_4: 1.3}
