@@ -172,11 +172,12 @@ def run(args: argparse.Namespace) -> int:
     """``mmr run``: returns the process exit code."""
     try:
         path = scenario_path(args.scenario)
-        # The lab robots have no force sensor (the hw node publishes a zero ee_wrench): there the
-        # contact wrenches come from the controllers' force observers unless told otherwise.
-        source = args.wrench_source or ('observer' if args.backend == 'hw' else None)
         scenario = Scenario.load(
-            path, law=args.law, robots=args.robots, duration=args.duration, wrench_source=source
+            path,
+            law=args.law,
+            robots=args.robots,
+            duration=args.duration,
+            wrench_source=args.wrench_source,
         )
     except (ScenarioError, FileNotFoundError) as exc:
         print(f'mmr run: {exc}', file=sys.stderr)
@@ -372,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         '--wrench-source',
         choices=WRENCH_SOURCES,
         help="contact wrenches: the backend's ee_wrench or the force observer's estimate "
-        "(default: the scenario's; observer with --backend hw)",
+        "(default: the scenario's; docs/observer.md)",
     )
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
