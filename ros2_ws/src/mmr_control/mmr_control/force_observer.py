@@ -184,7 +184,8 @@ class ForceObserver:
     Parameters
     ----------
     model : MMRModel
-        The controller's (nominal) model. Use one observer per model instance (pinocchio data).
+        The observer's model (:func:`observer_model`: nominal or identified). One observer per
+        model instance (its pinocchio data).
     bandwidth : float
         K_I [1/s] > 0: the estimate follows τ_ext as a first-order lag of time constant 1/K_I.
     eta : {'unicycle', 'wheels'}
@@ -193,8 +194,9 @@ class ForceObserver:
     Notes
     -----
     The estimate contains everything the model does not: the contact wrench, and also model
-    mismatch (e.g. heavier links than the nominal URDF give a gravity bias
-    −J⁻ᵀ Δg_r), joint friction and wheel slip. docs/observer.md quantifies it.
+    mismatch (links heavier than the model give the quasi-static bias
+    J⁻ᵀ(g_r,true − g_r,model) on F̂), joint friction and wheel slip. docs/observer.md quantifies
+    it.
     """
 
     def __init__(
