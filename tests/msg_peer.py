@@ -15,6 +15,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 _INT_RANGES = {
@@ -100,7 +101,9 @@ def main() -> int:
             return 1
         print(json.dumps(dump(got[0])))
         return 0
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # The test's SIGINT: rclpy's handler raises one or the other, depending on whether it
+        # lands inside spin_once's wait (ExternalShutdownException, seen on a loaded machine).
         return 0
     finally:
         node.destroy_node()
