@@ -131,7 +131,8 @@ class RunMonitor(Node):
 
     # -- start ------------------------------------------------------------------------------------
     def graph_ready(self) -> bool:
-        """Every robot is up and this watcher is matched with every publisher it listens to."""
+        """Every robot is up, this watcher is matched with every publisher it listens to, and
+        every controller and the backend with the topics they are driven by."""
         if sorted(self.robots_seen) != sorted(self.robots):
             return False
         topics = ['/object/reference', '/object/state']
@@ -146,6 +147,17 @@ class RunMonitor(Node):
             or self.count_subscribers('/object/state') < 3
         ):
             return False
+        # Each controller listens to its contact reference and the backend to its commands
+        # (beside this watcher): the period-0 reference is published once, and a controller
+        # that discovers the coordinator only after it never answers that period (seen on a
+        # machine at load 10).
+        rec = int(self.recording)
+        for r in self.robots:
+            if (
+                self.count_subscribers(f'/{r}/contact_reference') < 1 + rec
+                or self.count_subscribers(f'/{r}/effort_command') < 2 + rec
+            ):
+                return False
         if self._ready_since is None:
             self._ready_since = time.monotonic()
         # Endpoint matching follows graph discovery closely; leave it a moment.
