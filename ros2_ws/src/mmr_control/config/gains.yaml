@@ -105,7 +105,8 @@ sliding_mode:
   # a small-signal gain sum(a psi^2)/delta = 300 N.s/m; gamma = [0.1 x 3, 3 x 2]: slow, because
   # while a wheel is at its traction limit s cannot reach 0 and a faster (7.36) winds a_hat up
   # without bound (gamma_4,5 = 30: a_4 = 662 and divergence on ch7_sim_slow, measured); leakage
-  # gamma'_0 gamma T = 0.005 < 1, and gamma gamma'_0 tau_gamma = 0.48 (a_hat(0) is not leaked away).
+  # gamma'_0 gamma T = 0.005 < 1; gamma gamma'_0 tau_gamma = 0.48 keeps e^-0.48 = 62 % of a_hat(0).
+  # Measured: the Ch. 7.4 comparisons hold on ch7_sim_slow; ch4_sim < 10 mm for 6 s (22 s: Wang only).
   ch7_sim_sampled: &smc_ch7_sim_sampled
     K_p: 50.0          # printed
     K_lambda: 25.0     # printed

@@ -1,0 +1,86 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The Ch. 7.4 comparisons through the real graph (``mmr run``, lockstep, 30 % mismatch).
+
+On ``ch7_sim_slow`` (the Ch. 7.4 velocity trajectory at 0.1 of its speed, docs/laws.md), with
+the ``ch7_sim_sampled`` gains the scenario names for the three Ch. 7 laws, metrics after 2 s:
+
+* Fig. 7.8: the bump-function reaching law (7.30)/(7.31) chatters less than the conventional
+  sliding mode (7.24) — mean |τ_k − τ_{k−1}| over every joint of both robots — at no worse
+  position RMS;
+* Fig. 7.7: its position RMS is no worse than that of (7.30) without the reaching term
+  (``sliding_mode_wang``).
+
+The runs are short (6 s of sim time: the 2 s ramp, then 4 s measured) and unrecorded; the
+long ch4_sim runs of the three laws are in test_laws_system.
+"""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = pytest.mark.system
+
+LAWS = ('sliding_mode', 'sliding_mode_conventional', 'sliding_mode_wang')
+DURATION = '6'
+
+
+def _run(law: str, out: pathlib.Path, env: dict) -> dict:
+    proc = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'mmr_bringup.cli',
+            'run',
+            'ch7_sim_slow',
+            '--law',
+            law,
+            '--duration',
+            DURATION,
+            '--no-record',
+            '--out',
+            str(out),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    m = json.loads((out / 'metrics.json').read_text())
+    keys = ('position_rms_m', 'position_max_m', 'control_chatter_nm', 'grasp_error_max_m')
+    print(f'\n{law}: ' + json.dumps({k: m.get(k) for k in keys}))
+    return m
+
+
+@pytest.fixture(scope='module')
+def ch7_runs(tmp_path_factory):
+    import os
+    import random
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    runs = {}
+    for law in LAWS:
+        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
+        runs[law] = _run(law, tmp_path_factory.mktemp(law) / 'run', env)
+    return runs
+
+
+def test_the_three_laws_ran_and_held_the_grasp(ch7_runs):
+    for law, m in ch7_runs.items():
+        assert m['complete'] is True, (law, m)
+        assert m['duration_s'] == pytest.approx(float(DURATION), abs=0.05), (law, m)
+        assert m['grasp_error_max_m'] < 1e-3, (law, m)
+
+
+def test_bump_reaching_law_chatters_less_than_conventional_at_no_worse_rms_fig_7_8(ch7_runs):
+    bump, conv = ch7_runs['sliding_mode'], ch7_runs['sliding_mode_conventional']
+    assert bump['control_chatter_nm'] < conv['control_chatter_nm'], (bump, conv)
+    assert bump['position_rms_m'] <= conv['position_rms_m'], (bump, conv)
+
+
+def test_bump_reaching_law_tracks_no_worse_than_wang_fig_7_7(ch7_runs):
+    bump, wang = ch7_runs['sliding_mode'], ch7_runs['sliding_mode_wang']
+    assert bump['position_rms_m'] <= wang['position_rms_m'], (bump, wang)
