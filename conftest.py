@@ -36,3 +36,33 @@ def ros_env(ros_domain_id: int) -> dict:
     env['ROS_DOMAIN_ID'] = str(ros_domain_id)
     env['PYTHONUNBUFFERED'] = '1'
     return env
+
+
+def run_mmr(args: list[str], env: dict, timeout: float = 900):
+    """``mmr <args>`` as a subprocess (the CLI module of the sourced workspace)."""
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, '-m', 'mmr_bringup.cli', *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+@pytest.fixture(scope='session')
+def ch4_vdc_run(tmp_path_factory):
+    """The full Ch. 4 simulation run (22 s of sim time, VDC, 30 % mismatch, recorded, the
+    contact wrenches the sim's): ``(out, metrics, stdout)``. Shared by the closed-loop and the
+    force-observer tests (every controller publishes its observer's estimate, so the bag has
+    both wrenches)."""
+    import json
+
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    env['ROS_DOMAIN_ID'] = str(_rng.randint(1, 100))
+    out = tmp_path_factory.mktemp('vdc') / 'run'
+    proc = run_mmr(['run', 'ch4_sim', '--law', 'vdc', '--out', str(out)], env)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return out, json.loads((out / 'metrics.json').read_text()), proc.stdout

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
-pytestmark = pytest.mark.system
+# Whole 22 s runs of the graph: a few minutes each on a busy 2-core machine (pyproject: 300 s).
+pytestmark = [pytest.mark.system, pytest.mark.timeout(900)]
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
@@ -37,20 +38,23 @@ def _leftovers(marker: str) -> list[str]:
 
 
 @pytest.fixture(scope='module')
-def ch4_runs(tmp_path_factory, request):
-    """Full Ch. 4 simulation runs (22 s of sim time) with VDC (recorded) and computed torque."""
+def ch4_runs(ch4_vdc_run, tmp_path_factory):
+    """Full Ch. 4 simulation runs (22 s of sim time) with VDC (recorded, the session's shared
+    run) and computed torque."""
     import os
     import random
 
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    runs = {}
-    for law, extra in (('vdc', []), ('computed_torque', ['--no-record'])):
-        out = tmp_path_factory.mktemp(law) / 'run'
-        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
-        proc = _mmr(['run', 'ch4_sim', '--law', law, '--out', str(out), *extra], env)
-        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-        assert not _leftovers(str(out)), 'processes left running after the run'
-        runs[law] = (out, json.loads((out / 'metrics.json').read_text()), proc.stdout)
+    assert not _leftovers(str(ch4_vdc_run[0])), 'processes left running after the run'
+    runs = {'vdc': ch4_vdc_run}
+    out = tmp_path_factory.mktemp('computed_torque') / 'run'
+    env['ROS_DOMAIN_ID'] = str(random.randint(1, 100))
+    proc = _mmr(
+        ['run', 'ch4_sim', '--law', 'computed_torque', '--out', str(out), '--no-record'], env
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert not _leftovers(str(out)), 'processes left running after the run'
+    runs['computed_torque'] = (out, json.loads((out / 'metrics.json').read_text()), proc.stdout)
     return runs
 
 

@@ -1,36 +1,32 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """The end-effector force observer in the real graph (docs/observer.md).
 
-Two ``mmr run ch4_sim`` (VDC, 30 % mismatch, lockstep) of the same length: one with the sim's
-measured contact wrenches (the observer runs anyway on the controllers' nominal model, its
-estimate recorded), one with ``--wrench-source observer`` (the coordinator uses the estimates),
-the observer on an identified model (``observer.model: truth``: with the nominal model the
-unmodelled arm weight biases the internal force, docs/observer.md). Each run is the real graph
-— sim, coordinator, two controllers, recorder — as separate processes over DDS.
+Two whole ``mmr run ch4_sim`` (VDC, 30 % mismatch, lockstep, 22 s): the session's recorded run
+with the sim's measured contact wrenches (the observer runs anyway on the controllers' nominal
+model, its estimate recorded), and one with ``--wrench-source observer`` (the coordinator uses
+the estimates of the same nominal-model observer). Each run is the real graph — sim,
+coordinator, two controllers (, recorder) — as separate processes over DDS.
 """
 
-import json
 import os
 import pathlib
-import random
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-import yaml
 
-pytestmark = pytest.mark.system
+# Whole 22 s runs of the graph: a few minutes each on a busy 2-core machine (pyproject: 300 s).
+pytestmark = [pytest.mark.system, pytest.mark.timeout(900)]
 
-#: Sim seconds per run: the trajectory's start and its acceleration (metrics after 2 s), in
-#: about 30 s of wall time per run on two idle cores.
-DURATION = 6.0
+#: Sim seconds of the measured run (the whole ch4_sim trajectory).
+DURATION = 22.0
 #: Samples before this are the observer's start from r(0) = 0 (5 time constants 1/K_I = 0.1 s)
 #: and the sim's first settling of the grasp [s].
 SETTLE = 0.5
 
 
-def _mmr(args: list[str], env: dict) -> subprocess.CompletedProcess:
+def run_mmr(args: list[str], env: dict) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, '-m', 'mmr_bringup.cli', *args],
         env=env,
@@ -41,25 +37,20 @@ def _mmr(args: list[str], env: dict) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope='module')
-def runs(tmp_path_factory):
-    from mmr_bringup.scenarios import shipped_scenarios
+def runs(ch4_vdc_run, tmp_path_factory):
+    import json
+    import random
 
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    identified = tmp_path_factory.mktemp('scenario') / 'ch4_sim.yaml'
-    d = yaml.safe_load(shipped_scenarios()['ch4_sim'].read_text())
-    identified.write_text(yaml.safe_dump(d | {'observer': {'model': 'truth'}}))
-    out = {}
-    for source, scenario, extra in (
-        ('measured', 'ch4_sim', []),
-        ('observer', str(identified), ['--no-record']),
-    ):
-        d = tmp_path_factory.mktemp(source) / 'run'
-        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
-        args = ['run', scenario, '--duration', str(DURATION), '--out', str(d)]
-        proc = _mmr([*args, '--wrench-source', source, *extra], env)
-        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-        out[source] = (d, json.loads((d / 'metrics.json').read_text()))
-    return out
+    env['ROS_DOMAIN_ID'] = str(random.randint(1, 100))
+    d = tmp_path_factory.mktemp('observer') / 'run'
+    args = ['run', 'ch4_sim', '--law', 'vdc', '--wrench-source', 'observer', '--no-record']
+    proc = run_mmr([*args, '--out', str(d)], env)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return {
+        'measured': ch4_vdc_run[:2],
+        'observer': (d, json.loads((d / 'metrics.json').read_text())),
+    }
 
 
 def _series(bag: pathlib.Path, robot: str) -> dict[str, dict[int, object]]:
