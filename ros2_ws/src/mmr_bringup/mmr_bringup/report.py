@@ -110,6 +110,19 @@ def _thesis(single: str, several: str, runs: Sequence[RunData]) -> str:
     return f'cf. thesis {several if len(runs) > 1 else single}'
 
 
+def comparison_figure(runs: Sequence[RunData]) -> str:
+    """The thesis figure that compares the runs' laws: Fig. 4.15 (VDC vs computed torque),
+    6.12 (backstepping vs computed torque), 7.7 (the sliding-mode laws)."""
+    laws = {r.law for r in runs}
+    if laws and all(str(law).startswith('sliding_mode') for law in laws):
+        return 'Fig. 7.7'
+    if 'backstepping' in laws and laws <= {'backstepping', 'computed_torque'}:
+        return 'Fig. 6.12'
+    if laws <= {'vdc', 'computed_torque'}:
+        return 'Fig. 4.15'
+    return 'Figs. 4.15/6.12/7.7'
+
+
 def fig_trajectory_xy(runs: Sequence[RunData], out: Path) -> Figure:
     """Desired and actual object path in the XY plane (Figs. 4.7/4.10/5.5)."""
     plt = _plt()
@@ -186,8 +199,7 @@ def fig_errors(runs: Sequence[RunData], out: Path, settle: float) -> Figure:
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel(f'time [s] (dotted line: end of the {settle:g} s settling time)')
     fig.suptitle(
-        'Object tracking errors '
-        f'({_thesis("Figs. 4.8/4.11", "Fig. 4.15 (and 4.8/4.11/4.14)", runs)})'
+        f'Object tracking errors ({_thesis("Figs. 4.8/4.11", comparison_figure(runs), runs)})'
     )
     name = _save(fig, out, 'tracking_errors.png')
     what = 'overlaid by run, ' if len(runs) > 1 else ''

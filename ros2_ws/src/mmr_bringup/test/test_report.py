@@ -483,3 +483,17 @@ def test_control_chatter_counts_only_successive_periods():
     two = control_chatter({'a': (t, tau), 'b': (t, 2 * tau)}, settle=1.0)
     assert two == pytest.approx(3.0)  # every joint of every robot, averaged
     assert math.isnan(control_chatter({'a': (t, tau)}, settle=10.0))
+
+
+def test_comparison_names_the_thesis_figure_of_the_laws():
+    from types import SimpleNamespace as R
+
+    from mmr_bringup.report import comparison_figure
+
+    def of(*laws):
+        return comparison_figure([R(law=law) for law in laws])
+
+    assert of('vdc', 'computed_torque') == 'Fig. 4.15'
+    assert of('backstepping', 'computed_torque') == 'Fig. 6.12'
+    assert of('sliding_mode', 'sliding_mode_wang', 'sliding_mode_conventional') == 'Fig. 7.7'
+    assert of('vdc', 'sliding_mode') == 'Figs. 4.15/6.12/7.7'
