@@ -64,7 +64,7 @@ computed_torque:
 # gamma'_i(t) = gamma_prime exp(-t/tau_gamma), the initial bound estimates a_hat_0, lambda_f.
 sliding_mode:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, a_hat_max, lambda_f, wheel_torque_max]
   ch7_sim: &smc_ch7_sim
     K_p: 50.0          # (7.22) [1/s]
     K_lambda: 25.0     # (7.21) internal-force feedback [-]
@@ -106,7 +106,10 @@ sliding_mode:
   # while a wheel is at its traction limit s cannot reach 0 and a faster (7.36) winds a_hat up
   # without bound (gamma_4,5 = 30: a_4 = 662 and divergence on ch7_sim_slow, measured); leakage
   # gamma'_0 gamma T = 0.005 < 1; gamma gamma'_0 tau_gamma = 0.48 keeps e^-0.48 = 62 % of a_hat(0).
-  # Measured: the Ch. 7.4 comparisons hold on ch7_sim_slow; ch4_sim < 10 mm for 6 s (22 s: Wang only).
+  # s_q = 0.5 m/s: the bump law's reaching gain stays near K = 1 for the |s| < 0.5 m/s of ch4_sim
+  # at top speed, where K/beta = 10 N per axis beyond s_q = 0.05 drove the wheels to their limit and
+  # diverged after ~15 s; the conventional law takes K = 5 (below).
+  # Measured (docs/laws.md): the Ch. 7.4 comparisons hold on ch7_sim_slow; ch4_sim 22 s < 10 mm, all three.
   ch7_sim_sampled: &smc_ch7_sim_sampled
     K_p: 50.0          # printed
     K_lambda: 25.0     # printed
@@ -114,7 +117,7 @@ sliding_mode:
     K: 1.0             # CHOSEN (printed 10 diverges)
     beta: 0.1          # printed
     gamma_prime: 0.8   # printed
-    s_q: 0.05          # [m/s] CHOSEN
+    s_q: 0.5           # [m/s] CHOSEN: 0.05 diverges on ch4_sim's 22 s (K/beta = 10 N beyond s_q)
     bump_order: 2      # CHOSEN
     gamma: [0.1, 0.1, 0.1, 3.0, 3.0]  # CHOSEN
     tau_gamma: 0.2     # [s] CHOSEN
@@ -127,7 +130,7 @@ sliding_mode:
 # (7.30) without the reaching term (Wang et al. 2004); the same gains (K unused).
 sliding_mode_wang:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, a_hat_max, lambda_f, wheel_torque_max]
   ch7_sim: *smc_ch7_sim
   ch7_exp: *smc_ch7_exp
   ch7_sim_sampled: *smc_ch7_sim_sampled
@@ -135,10 +138,15 @@ sliding_mode_wang:
 # (7.24): the nominal model A_m^T psi_m with the conventional reaching law K sign(s).
 sliding_mode_conventional:
   _required: [K_p, K_lambda, K_s, K]
-  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, lambda_f, wheel_torque_max]
+  _optional: [beta, s_q, bump_order, gamma, gamma_prime, tau_gamma, delta_0, tau_delta, a_hat_0, a_hat_max, lambda_f, wheel_torque_max]
   ch7_sim: *smc_ch7_sim
   ch7_exp: *smc_ch7_exp
-  ch7_sim_sampled: *smc_ch7_sim_sampled
+  # The shared sampled set with K = 5 (printed 10): (7.24) has no adaptive bound, only K_s s and
+  # K sign(s) beyond its model; ch4_sim 22 s (loop): K = 1 / 2 / 3 / 5 / 10 -> 10.3 / 9.88 /
+  # 9.61 / 8.79 / 9.78 mm (docs/laws.md). The bump law diverges at K = 2 (it keeps K = 1).
+  ch7_sim_sampled:
+    <<: *smc_ch7_sim_sampled
+    K: 5.0             # CHOSEN (printed 10; the shared set's 1 gives 10.3 mm on ch4_sim 22 s)
 
 # Ch. 5.4 adaptive VDC with the Lyapunov proof, (5.11)-(5.33). Printed (Ch. 5.5 simulation):
 # Gamma = diag(250), K_p = diag(125), K_lambda = 5, lambda_Id = [5, 0, 0]; (Ch. 5.6 experiment,

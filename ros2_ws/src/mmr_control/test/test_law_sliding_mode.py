@@ -185,6 +185,36 @@ def test_bound_adaptation_follows_7_36(model):
     np.testing.assert_allclose(c.a_hat, expected, rtol=1e-12)
 
 
+def test_bound_projection_keeps_a_hat_in_0_a_max(model):
+    rng = np.random.default_rng(5)
+    st = _state(rng, model)
+    V_d = 0.2 * rng.standard_normal(6)
+    dt = 0.002
+    a_max = [0.5, 1.0, 2.5, 100.0, 4.0]
+    g = _smc_gains(
+        a_hat_0=[1.0, 2.0, 3.0, 4.0, 5.0], gamma=[1e3, 1e3, 1e3, 1e3, 1e3], gamma_prime=0.0
+    )
+    free = SlidingModeRobotController(model, g, 'bump')
+    c = SlidingModeRobotController(model, dict(g, a_hat_max=a_max), 'bump')
+    # â(0) is projected too: min(â_0, â_max).
+    np.testing.assert_allclose(c.a_hat, [0.5, 1.0, 2.5, 4.0, 4.0])
+    free.a_hat[:] = c.a_hat
+    ref = _ref_at_actual(model, st, V_d)
+    free.step(st, ref, dt)
+    c.step(st, ref, dt)
+    # Expected: the unprojected (7.36) step (growing: no leakage) clipped to [0, â_max].
+    np.testing.assert_allclose(c.a_hat, np.clip(free.a_hat, 0.0, a_max), rtol=1e-12)
+    assert c.a_hat[3] == free.a_hat[3]  # below its â_max: (7.36) unchanged
+    assert np.any(free.a_hat > a_max)
+    # A leakage step from below never drives â negative either.
+    g2 = _smc_gains(a_hat_0=1.0, gamma=1e4, a_hat_max=10.0)
+    c2 = SlidingModeRobotController(model, g2, 'bump')
+    c2.step(st, _ref_at_actual(model, st, np.zeros(6)), dt)
+    assert np.all(c2.a_hat >= 0.0) and np.all(c2.a_hat <= 10.0)
+    with pytest.raises(ValueError, match='a_hat_max'):
+        SlidingModeRobotController(model, _smc_gains(a_hat_max=-1.0), 'bump')
+
+
 def test_object_policy_internal_force_law_7_21():
     sc = Scenario.load(shipped_scenarios()['ch4_sim'], law='sliding_mode')
     placements = [

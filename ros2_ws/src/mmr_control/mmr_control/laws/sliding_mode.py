@@ -47,6 +47,9 @@ Choices where the thesis is ambiguous (docs/laws.md):
   satisfy ``K/H ≥ K > 0``, so (7.29)/(7.35) hold either way.
 * δ_i(t), γ'_i(t) of (7.37): ``δ_0 exp(−t/τ_δ)`` and ``γ'_0 exp(−t/τ_γ)``: positive, decaying,
   with finite integrals ``δ_0 τ_δ`` and ``γ'_0 τ_γ``.
+* Optional parameter projection of (7.36) (``a_hat_max``): each â_i clipped to
+  ``[0, â_max,i]`` after every step (Ioannou & Sun 1996), which does not increase V̇ for a true
+  bound inside the box; not set in the shipped gain sets (measured, docs/laws.md).
 
 No rclpy.
 """
@@ -157,7 +160,9 @@ class SlidingModeRobotController(_Base):
         ``K_p`` [1/s] (7.22), ``K_s`` [N·s/m] (7.30), ``K`` [N] reaching gain, and for the
         bump/Wang variants ``beta``, ``s_q`` [m/s], ``bump_order``, ``gamma`` (γ_i of (7.36)),
         ``gamma_prime`` (γ'_0), ``tau_gamma`` [s], ``delta_0``, ``tau_delta`` [s], ``a_hat_0``
-        (the initial bound estimates, one number for all five), and for every variant
+        (the initial bound estimates, one number for all five), ``a_hat_max`` (the optional
+        projection of (7.36) onto ``[0, â_max]``, one number or five; default none), and for
+        every variant
         ``wheel_torque_max`` [N·m] (the traction limit of the two driven wheels; default none).
     variant : {'bump', 'wang', 'conventional'}
     """
@@ -182,6 +187,13 @@ class SlidingModeRobotController(_Base):
         self.delta_0 = float(g.get('delta_0', 1.0))
         self.tau_delta = float(g.get('tau_delta', 10.0))
         self.a_hat = np.broadcast_to(np.asarray(g.get('a_hat_0', 0.0), dtype=float), (5,)).copy()
+        # Parameter projection of (7.36) onto [0, â_max] (docs/laws.md): one number or five.
+        self.a_hat_max = np.broadcast_to(
+            np.asarray(g.get('a_hat_max', np.inf), dtype=float), (5,)
+        ).copy()
+        if np.any(self.a_hat_max < 0.0):
+            raise ValueError(f'a_hat_max must be non-negative, got {self.a_hat_max}')
+        self.a_hat = np.clip(self.a_hat, 0.0, self.a_hat_max)
         self.wheel_torque_max = float(g.get('wheel_torque_max', np.inf))
         if not self.wheel_torque_max > 0.0:
             raise ValueError(
@@ -245,6 +257,8 @@ class SlidingModeRobotController(_Base):
                 gain = np.zeros(6)
             # (7.36): dâ_i/dt = γ_i(‖s‖² ψ_i² / (‖s‖ ψ_i + δ_i) − γ'_i â_i).
             self.a_hat += dt * self.gamma * (ns**2 * psi**2 / den - gp * self.a_hat)
+            # Projection: â_i stays in [0, â_max,i] (a bounded estimate; Ioannou & Sun 1996).
+            np.clip(self.a_hat, 0.0, self.a_hat_max, out=self.a_hat)
             tau_ff = np.zeros(6)
         self.t += dt
         self.tau_ff = tau_ff  # the model term J^T A_m^T ψ_m of (7.24) (zero for (7.30))
