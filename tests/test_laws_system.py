@@ -41,27 +41,16 @@ def _run(args: list[str], out: pathlib.Path, env: dict) -> dict:
     return metrics
 
 
-_KEYS = ('position_rms_m', 'position_max_m', 'orientation_rms_rad', 'internal_force_rms_n')
-
-
-#: Laws measured not to meet the acceptance on the whole ch4_sim yet (docs/laws.md, Ch. 7.3
-#: Status); strict: the day one carries the object, its entry must go.
-KNOWN_FAILING = {
-    'sliding_mode': 'diverges after ~6 s: the bound estimate â₃ runs away (docs/laws.md)',
-    'sliding_mode_conventional': '10.3 mm RMS over the 22 s, above 10 mm (docs/laws.md)',
-}
-
-
-@pytest.mark.parametrize(
-    'law',
-    [
-        pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN_FAILING[n], strict=True))
-        if n in KNOWN_FAILING
-        else n
-        for n in REGISTRY
-        if n not in CH4_PAIR
-    ],
+_KEYS = (
+    'position_rms_m',
+    'position_max_m',
+    'orientation_rms_rad',
+    'internal_force_rms_n',
+    'control_chatter_nm',
 )
+
+
+@pytest.mark.parametrize('law', [n for n in REGISTRY if n not in CH4_PAIR])
 def test_every_law_carries_the_ch4_object(law, tmp_path, ros_env):
     m = _run(['ch4_sim', '--law', law], tmp_path / 'run', ros_env)
     assert m['complete'] is True
