@@ -166,3 +166,42 @@ def test_a_node_failing_at_start_up_stops_the_whole_graph(tmp_path, ros_env):
     assert proc.returncode == 1
     assert 'hw exited with code' in proc.stderr, proc.stderr
     assert not _leftovers(str(out))
+
+
+def test_a_killed_mmr_run_leaves_no_node_behind(tmp_path, ros_env):
+    """SIGKILL of ``mmr run`` (no chance to stop its graph; e.g. a CI timeout): every node sees
+    its supervisor gone and stops itself (node_main.watch_parent), instead of spinning on."""
+    import signal
+    import time
+
+    out = tmp_path / 'run'
+    cli = subprocess.Popen(
+        [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_exp', '--duration', '60']
+        + ['--no-record', '--out', str(out)],
+        env=ros_env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        log = out / 'logs' / 'coordinator.log'
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if log.exists() and 'running from' in log.read_text():
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail('the run did not start')
+        assert len(_leftovers(str(out))) == 5  # mmr run, sim, coordinator, two controllers
+    finally:
+        cli.send_signal(signal.SIGKILL)
+        cli.wait(timeout=10)
+    deadline = time.monotonic() + 20
+    while _leftovers(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = _leftovers(str(out))
+    for line in left:  # never leave them to the next test
+        subprocess.run(['kill', '-9', line.split()[0]], check=False)
+    assert not left, left
+    # Each stopped cleanly, saying why.
+    for name in ('sim', 'coordinator', 'mmr1_controller', 'mmr2_controller'):
+        assert 'is gone: stopping' in (out / 'logs' / f'{name}.log').read_text(), name

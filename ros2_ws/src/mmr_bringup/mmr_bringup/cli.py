@@ -40,6 +40,7 @@ from mmr_bringup.metrics import summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.scenarios import shipped_scenarios
+from mmr_control.node_main import PARENT_ENV
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 
 __all__ = ['main', 'executable_path']
@@ -80,6 +81,7 @@ def _run_env(domain_id: int | None) -> dict[str, str]:
         # A run of its own: parallel runs on one machine never hear each other.
         env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
     env['PYTHONUNBUFFERED'] = '1'
+    env[PARENT_ENV] = str(os.getpid())  # the nodes stop if this process dies (node_main)
     return env
 
 

@@ -43,6 +43,7 @@ from mmr_control.formation import (
     polygon_segment_distance,
 )
 from mmr_control.formation_config import FormationConfigError, FormationScenario
+from mmr_control.node_main import PARENT_ENV
 
 _STOP_GRACE = 5.0
 
@@ -201,6 +202,7 @@ class Graph:
                 with open(logs / f'{name}.log', 'wb') as fh:
                     self.procs[name] = subprocess.Popen(
                         [exe, *_ros_args(params, ns)],
+                        env=dict(os.environ, **{PARENT_ENV: str(os.getpid())}),
                         stdout=fh,
                         stderr=subprocess.STDOUT,
                         stdin=subprocess.DEVNULL,

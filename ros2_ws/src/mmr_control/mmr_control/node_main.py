@@ -3,15 +3,21 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+import threading
+import time
 from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-__all__ = ['spin_node']
+__all__ = ['PARENT_ENV', 'spin_node', 'watch_parent']
+
+#: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
+PARENT_ENV = 'MMR_PARENT_PID'
 
 #: Set once SIGINT or SIGTERM arrived: from then on an error out of rclpy is the shutdown.
 _stopping = False
@@ -21,6 +27,33 @@ def _on_stop_signal(signum, frame) -> None:
     global _stopping
     _stopping = True
     raise KeyboardInterrupt
+
+
+def watch_parent(period: float = 1.0) -> threading.Thread | None:
+    """Stop this process (SIGTERM to itself: the clean shutdown) once the supervisor that
+    started it is gone, so a killed ``mmr run`` leaves no node behind (seen: a run killed by a
+    test timeout left its four nodes spinning for 80 minutes).
+
+    Active only when :data:`PARENT_ENV` names the parent pid (the nodes run each in their own
+    session, so the supervisor's death sends them nothing); a node started by hand, ``ros2 run``
+    or ``ros2 launch`` is left alone. Returns the watcher thread, or None.
+    """
+    try:
+        parent = int(os.environ.get(PARENT_ENV, ''))
+    except ValueError:
+        return None
+    if os.getppid() != parent:
+        return None  # not (or no longer) the child of that supervisor
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        print(f'parent {parent} is gone: stopping', file=sys.stderr, flush=True)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    t = threading.Thread(target=watch, name='watch_parent', daemon=True)
+    t.start()
+    return t
 
 
 def spin_node(
@@ -40,6 +73,7 @@ def spin_node(
     # Installed before rclpy.init, so rclpy's own handlers chain to these.
     signal.signal(signal.SIGINT, _on_stop_signal)
     signal.signal(signal.SIGTERM, _on_stop_signal)
+    watch_parent()
     rclpy.init(args=args)
     try:
         node = make_node()

@@ -29,6 +29,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from mmr_control.node_main import watch_parent
 from mmr_control.qos import COMMAND, STATE, STATUS
 from mmr_hw import mx64
 from mmr_hw import payload as pl
@@ -671,6 +672,7 @@ def _status(level: int, name: str, message: str, values: dict) -> DiagnosticStat
 
 
 def main(args=None) -> None:
+    watch_parent()  # a killed mmr run leaves no hw node driving the robots
     rclpy.init(args=args)
     node = None
     error = None
