@@ -50,9 +50,52 @@ _KEYS = (
 )
 
 
-@pytest.mark.parametrize('law', [n for n in REGISTRY if n not in CH4_PAIR])
-def test_every_law_carries_the_ch4_object(law, tmp_path, ros_env):
-    m = _run(['ch4_sim', '--law', law], tmp_path / 'run', ros_env)
+LAWS = [n for n in REGISTRY if n not in CH4_PAIR]
+#: Runs at a time: a lockstep graph waits on its own round trips (each node ≈ 20 % of a core),
+#: so two runs share the two cores at nearly no cost to either.
+PARALLEL = 2
+
+
+@pytest.fixture(scope='module')
+def ch4_law_runs(tmp_path_factory):
+    """Every law of LAWS on the whole ch4_sim, PARALLEL at a time, each in its own ROS domain:
+    ``{law: (returncode, metrics or None, output tail)}``."""
+    import os
+    import random
+    import time
+
+    root = tmp_path_factory.mktemp('laws')
+    domains = random.sample(range(1, 101), len(LAWS))
+    todo, running, done = list(LAWS), {}, {}
+    while todo or running:
+        while todo and len(running) < PARALLEL:
+            law = todo.pop(0)
+            env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+            env.update(ROS_DOMAIN_ID=str(domains[LAWS.index(law)]), PYTHONUNBUFFERED='1')
+            out = root / law
+            cmd = [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_sim', '--law', law]
+            log = open(root / f'{law}.log', 'w')  # noqa: SIM115 (closed when the run ends)
+            proc = subprocess.Popen(
+                [*cmd, '--no-record', '--out', str(out)], env=env, stdout=log, stderr=log
+            )
+            running[law] = (proc, out, log)
+        for law, (proc, out, log) in list(running.items()):
+            if proc.poll() is None:
+                continue
+            log.close()
+            path = out / 'metrics.json'
+            metrics = json.loads(path.read_text()) if path.exists() else None
+            done[law] = (proc.returncode, metrics, (root / f'{law}.log').read_text()[-3000:])
+            del running[law]
+        time.sleep(0.5)
+    return done
+
+
+@pytest.mark.parametrize('law', LAWS)
+def test_every_law_carries_the_ch4_object(law, ch4_law_runs):
+    code, m, tail = ch4_law_runs[law]
+    assert code == 0, tail
+    print(f'\nch4_sim --law {law}: ' + json.dumps({k: m.get(k) for k in _KEYS}))
     assert m['complete'] is True
     assert m['duration_s'] == pytest.approx(22.0, abs=0.05)
     assert m['position_rms_m'] < 0.010, m  # after 2 s (metrics.json's settle)
