@@ -170,12 +170,28 @@ class DynamixelBus:
         return value
 
     # -- modes -------------------------------------------------------------------------------
-    def enable_torque_mode(self) -> None:
-        """Goal Torque 0, Torque Control Mode Enable (70) = 1, Torque Enable (24) = 1."""
+    def enable_torque_mode(self, attempts: int = 3) -> None:
+        """Goal Torque 0, Torque Control Mode Enable (70) = 1, Torque Enable (24) = 1.
+
+        Each write is tried up to ``attempts`` times: a status packet lost once at start-up (bus
+        noise, or a servo — or an emulator on a busy host — answering after the SDK's packet
+        timeout) is not a dead bus; writing the same value again is harmless. Lost packets
+        count in ``comm_errors``; the last failure is raised.
+        """
         for i in self.ids:
-            self._call(self._ph.write2ByteTxRx, i, mx64.GOAL_TORQUE[0], 0)
-            self._call(self._ph.write1ByteTxRx, i, mx64.TORQUE_CONTROL_MODE_ENABLE[0], 1)
-            self._call(self._ph.write1ByteTxRx, i, mx64.TORQUE_ENABLE[0], 1)
+            for addr, size, value in (
+                (mx64.GOAL_TORQUE[0], 2, 0),
+                (mx64.TORQUE_CONTROL_MODE_ENABLE[0], 1, 1),
+                (mx64.TORQUE_ENABLE[0], 1, 1),
+            ):
+                fn = self._ph.write2ByteTxRx if size == 2 else self._ph.write1ByteTxRx
+                for k in range(attempts):
+                    try:
+                        self._call(fn, i, addr, value)
+                        break
+                    except DynamixelCommError:
+                        if k == attempts - 1:
+                            raise
 
     def disable(self) -> list[str]:
         """Torque off on every servo: Goal Torque 0, mode (70) = 0, Torque Enable (24) = 0.

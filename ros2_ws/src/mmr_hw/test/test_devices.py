@@ -153,3 +153,15 @@ def test_base_link_pi_loop_and_board_watchdog(escaped):
         time.sleep(0.05)
         assert not board.enabled and board.right.speed_sp == 0.0
         port.close()
+
+
+def test_enable_retries_a_lost_status_packet_and_gives_up_on_a_dead_servo(arm):
+    bus, emu, dev = arm
+    emu.drop_next(2)  # the first two answers lost: the first write is tried three times
+    bus.enable_torque_mode()
+    assert bus.comm_errors == 2
+    writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03]
+    assert writes[:3] == [(1, 71)] * 3 and writes[3] == (1, 70)
+    emu.drop_next(3)  # three in a row: a dead bus, not noise
+    with pytest.raises(DynamixelCommError, match='no status packet'):
+        bus.enable_torque_mode()
