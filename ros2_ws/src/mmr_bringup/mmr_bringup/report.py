@@ -183,13 +183,12 @@ def fig_errors(runs: Sequence[RunData], out: Path, settle: float) -> Figure:
     """Position error per axis and orientation error against time (Figs. 4.8/4.11, 4.15)."""
     plt = _plt()
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True, layout='constrained')
-    styles = ['-', '--', '-.', ':']
     for k, (run, c) in enumerate(zip(runs, _colors(len(runs)), strict=True)):
         e = (run.p_des - run.p_act) * 1000.0
         ang = rotation_angle(run.R_des, run.R_act)
         for i in range(3):
-            axes[i].plot(run.t, e[:, i], styles[k % 4], color=c, lw=1.3, label=run.label)
-        axes[3].plot(run.t, ang, styles[k % 4], color=c, lw=1.3, label=run.label)
+            axes[i].plot(run.t, e[:, i], _STYLES[k % 4], color=c, lw=1.3, label=run.label)
+        axes[3].plot(run.t, ang, _STYLES[k % 4], color=c, lw=1.3, label=run.label)
     for i, ax in enumerate(axes[:3]):
         ax.set_ylabel(f'e_{_AXES[i]} = {_AXES[i]}_d − {_AXES[i]} [mm]')
     axes[3].set_ylabel('orientation error |log(R_d Rᵀ)| [rad]')
@@ -340,6 +339,34 @@ def _first_common_robot(runs: Sequence[RunData]) -> str | None:
     return min(common, key=lambda r: (len(r), r)) if common else None
 
 
+def _overlay_panels(titles, ylabels, curves, suptitle: str):
+    """One panel per title; ``curves`` yields ``(t, Y (T, len(titles)), style, colour, labels)``
+    per run, ``labels`` one legend entry per panel. The legend is on the first panel."""
+    plt = _plt()
+    rows, cols = _grid(len(titles))
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
+    fig.set_layout_engine('constrained')
+    for t, Y, style, c, labels in curves:
+        for j, ax in enumerate(axes.flat[: len(titles)]):
+            ax.plot(t, Y[:, j], style, color=c, lw=0.9, label=labels[j])
+    for ax, title, ylabel in zip(axes.flat, titles, ylabels, strict=False):
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(titles) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel('time [s]')
+    axes[0, 0].legend(fontsize=6)
+    fig.suptitle(suptitle)
+    return fig
+
+
+_STYLES = ('-', '--', '-.', ':')
+
+
 def fig_efforts_overlay(runs: Sequence[RunData], out: Path, settle: float) -> Figure | None:
     """Several runs: one robot's joint torques overlaid per joint, with each run's chatter (the
     torque chattering the Ch. 7 comparison is about)."""
@@ -351,35 +378,18 @@ def fig_efforts_overlay(runs: Sequence[RunData], out: Path, settle: float) -> Fi
     names = runs[0].robot[robot].effort_names
     if any(r.robot[robot].effort_names != names for r in runs):
         return None
-    plt = _plt()
-    rows, cols = _grid(len(names))
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(4.2 * cols, 2.6 * rows), sharex=True, squeeze=False
-    )
-    fig.set_layout_engine('constrained')
-    styles = ['-', '--', '-.', ':']
+    curves = []
     for k, (run, c) in enumerate(zip(runs, _colors(len(runs)), strict=True)):
         rs = run.robot[robot]
         chatter = control_chatter({robot: unique_efforts(rs)}, settle=settle)
-        for j, ax in enumerate(axes.flat[: len(names)]):
-            ax.plot(
-                rs.effort_t,
-                rs.effort[:, j],
-                styles[k % 4],
-                color=c,
-                lw=0.9,
-                label=f'{run.label} (chatter {chatter:.3g} N·m/step)' if j == 0 else run.label,
-            )
-    for ax, jn in zip(axes.flat, names, strict=False):
-        ax.set_title(jn, fontsize=9)
-        ax.set_ylabel('torque [N·m]', fontsize=8)
-        ax.grid(True, alpha=0.3)
-    for ax in list(axes.flat)[len(names) :]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel('time [s]')
-    axes[0, 0].legend(fontsize=6)
-    fig.suptitle(f'Joint torque commands of {robot}, overlaid by run (cf. thesis Fig. 7.8)')
+        labels = [f'{run.label} (chatter {chatter:.3g} N·m/step)'] + [run.label] * len(names)
+        curves.append((rs.effort_t, rs.effort, _STYLES[k % 4], c, labels))
+    fig = _overlay_panels(
+        names,
+        ['torque [N·m]'] * len(names),
+        curves,
+        f'Joint torque commands of {robot}, overlaid by run (cf. thesis Fig. 7.8)',
+    )
     name = _save(fig, out, 'efforts_overlay.png')
     return Figure(
         name,
@@ -400,28 +410,19 @@ def fig_surfaces_overlay(runs: Sequence[RunData], out: Path) -> Figure | None:
     names = [n for n in names if all(n in r.robot[robot].signal_names for r in runs[1:])]
     if not names or any(not r.robot[robot].signals.size for r in runs):
         return None
-    plt = _plt()
-    rows, cols = _grid(len(names))
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(4.2 * cols, 2.6 * rows), sharex=True, squeeze=False
-    )
-    fig.set_layout_engine('constrained')
-    styles = ['-', '--', '-.', ':']
+    curves = []
     for k, (run, c) in enumerate(zip(runs, _colors(len(runs)), strict=True)):
         rs = run.robot[robot]
-        for ax, n in zip(axes.flat, names, strict=False):
-            i = rs.signal_names.index(n)
-            ax.plot(rs.signal_t, rs.signals[:, i], styles[k % 4], color=c, lw=0.9, label=run.label)
-    for ax, n in zip(axes.flat, names, strict=False):
-        ax.set_title(n, fontsize=9)
-        ax.set_ylabel(f'[{_signal_unit(n)}]', fontsize=8)
-        ax.grid(True, alpha=0.3)
-    for ax in list(axes.flat)[len(names) :]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel('time [s]')
-    axes[0, 0].legend(fontsize=6)
-    fig.suptitle(f'Sliding surfaces of {robot}, overlaid by run (cf. thesis Fig. 7.8)')
+        cols = [rs.signal_names.index(n) for n in names]
+        curves.append(
+            (rs.signal_t, rs.signals[:, cols], _STYLES[k % 4], c, [run.label] * len(names))
+        )
+    fig = _overlay_panels(
+        names,
+        [f'[{_signal_unit(n)}]' for n in names],
+        curves,
+        f'Sliding surfaces of {robot}, overlaid by run (cf. thesis Fig. 7.8)',
+    )
     name = _save(fig, out, 'surfaces_overlay.png')
     return Figure(name, f'Sliding-surface components of {robot} against time, overlaid by run.')
 
