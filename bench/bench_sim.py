@@ -33,9 +33,9 @@ def commander(n: int) -> None:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from mmr_control import qos
     from mmr_description import ACTUATED_JOINTS, GRASP_FRAME, urdf_file
     from mmr_msgs.msg import JointEffortCommand
+    from mmr_ros import qos
 
     model = pin.buildModelFromUrdf(str(urdf_file('robot', 'thesis_sim')))
     data = model.createData()
@@ -109,8 +109,8 @@ def node_rtf(n: int) -> tuple[float, float, int]:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from mmr_control import qos
     from mmr_msgs.msg import SimStatus
+    from mmr_ros import qos
 
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

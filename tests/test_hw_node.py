@@ -21,13 +21,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control.qos import COMMAND, STATE, STATUS
 from mmr_hw import mx64, xbee
 from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
 from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_msgs.msg import JointEffortCommand
+from mmr_ros.qos import COMMAND, STATE, STATUS
 
 ADDR = 0x0013A20040000001
 IDS = [1, 2, 3, 4]

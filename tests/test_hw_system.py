@@ -26,7 +26,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from mmr_control.model import MMRModel
-from mmr_control.qos import STATUS
 from mmr_control.scenario import Scenario
 from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
@@ -34,6 +33,7 @@ from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import BaseRadio
 from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
+from mmr_ros.qos import STATUS
 
 pytestmark = pytest.mark.system
 

@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 TOPICS = {
-    # topic: (rclpy type module, type name, QoS name in mmr_control.qos)
+    # topic: (rclpy type module, type name, QoS name in mmr_ros.qos)
     '/mmr1/effort_command': ('mmr_msgs.msg', 'JointEffortCommand', 'COMMAND'),
     '/object/state': ('mmr_msgs.msg', 'ObjectState', 'STATE'),
     '/mmr1/joint_states': ('sensor_msgs.msg', 'JointState', 'STATE'),
@@ -96,7 +96,7 @@ def _publisher_main(n: int, rate: float, nsubs: int, clock_extra: int) -> int:
     from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import String
 
-    from mmr_control import qos
+    from mmr_ros import qos
 
     rclpy.init()
     node = rclpy.create_node('recorder_test_pub')
@@ -299,7 +299,7 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
         mod, name, _ = TOPICS[topic]
         assert md['type'] == f'{mod.split(".")[0]}/msg/{name}', topic
         assert md['type_description_hash'] == dds_hash[topic], topic
-        # Offered QoS as the publisher declared it in mmr_control.qos (docs/topics.md).
+        # Offered QoS as the publisher declared it in mmr_ros.qos (docs/topics.md).
         want = 'reliable' if topic in RELIABLE else 'best_effort'
         assert [q['reliability'] for q in md['offered_qos_profiles']] == [want], topic
 

@@ -19,8 +19,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control import qos
 from mmr_msgs.msg import JointEffortCommand, SimStatus
+from mmr_ros import qos
 
 JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
 T = 0.005  # control period [s] (node default)

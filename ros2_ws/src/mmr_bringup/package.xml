@@ -7,6 +7,7 @@
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>mmr_ros</exec_depend>
   <exec_depend>mmr_control</exec_depend>
   <exec_depend>mmr_sim</exec_depend>
   <exec_depend>mmr_hw</exec_depend>

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>mmr_ros</exec_depend>
   <exec_depend>mmr_msgs</exec_depend>
   <exec_depend>mmr_control</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

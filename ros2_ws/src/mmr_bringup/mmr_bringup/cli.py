@@ -40,8 +40,8 @@ from mmr_bringup.metrics import summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.scenarios import shipped_scenarios
-from mmr_control.node_main import PARENT_ENV
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
+from mmr_ros.node_main import PARENT_ENV
 
 __all__ = ['main', 'executable_path']
 

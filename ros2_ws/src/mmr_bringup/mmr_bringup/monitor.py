@@ -21,7 +21,6 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from mmr_bringup.metrics import control_chatter, tracking_metrics
-from mmr_control import qos
 from mmr_control.grasp import Grasp
 from mmr_control.scenario import Scenario
 from mmr_msgs.msg import (
@@ -32,6 +31,7 @@ from mmr_msgs.msg import (
     ObjectState,
     SimStatus,
 )
+from mmr_ros import qos
 
 __all__ = ['RunMonitor', 'quat_to_rot']
 

@@ -34,7 +34,7 @@ from mmr_bringup.recorder import (
     offered_qos,
     subscription_policies,
 )
-from mmr_control.node_main import spin_node
+from mmr_ros.node_main import spin_node
 
 
 def _offered(info: TopicEndpointInfo):

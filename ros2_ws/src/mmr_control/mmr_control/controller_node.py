@@ -29,8 +29,17 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control import qos
-from mmr_control.conversions import (
+from mmr_control.force_observer import observer_for
+from mmr_control.inbox import PeriodInbox
+from mmr_control.laws import make_robot_controller
+from mmr_control.model import MMRModel
+from mmr_control.robot_control import ContactReference, RobotState
+from mmr_control.scenario import Scenario, ScenarioError
+from mmr_description import ACTUATED_JOINTS
+from mmr_msgs.msg import ContactReference as ContactReferenceMsg
+from mmr_msgs.msg import ControllerState, JointEffortCommand
+from mmr_ros import qos
+from mmr_ros.conversions import (
     array_to_wrench,
     joint_arrays,
     pose_to_se3,
@@ -40,16 +49,7 @@ from mmr_control.conversions import (
     wrench_to_array,
     yaw_of_quaternion,
 )
-from mmr_control.force_observer import observer_for
-from mmr_control.inbox import PeriodInbox
-from mmr_control.laws import make_robot_controller
-from mmr_control.model import MMRModel
-from mmr_control.node_main import spin_node
-from mmr_control.robot_control import ContactReference, RobotState
-from mmr_control.scenario import Scenario, ScenarioError
-from mmr_description import ACTUATED_JOINTS
-from mmr_msgs.msg import ContactReference as ContactReferenceMsg
-from mmr_msgs.msg import ControllerState, JointEffortCommand
+from mmr_ros.node_main import spin_node
 
 TRIGGERS = ('lockstep', 'timer')
 #: theta_names is sent with every this many controller_state messages (and the first).

@@ -28,8 +28,14 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from mmr_control import qos
-from mmr_control.conversions import (
+from mmr_control.grasp import Grasp
+from mmr_control.inbox import PeriodInbox
+from mmr_control.laws import make_object_policy
+from mmr_control.object_control import internal_force_reference, nominal_object_params
+from mmr_control.scenario import Scenario, ScenarioError
+from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
+from mmr_ros import qos
+from mmr_ros.conversions import (
     array_to_accel,
     array_to_twist,
     array_to_wrench,
@@ -40,13 +46,7 @@ from mmr_control.conversions import (
     twist_to_array,
     wrench_to_array,
 )
-from mmr_control.grasp import Grasp
-from mmr_control.inbox import PeriodInbox
-from mmr_control.laws import make_object_policy
-from mmr_control.node_main import spin_node
-from mmr_control.object_control import internal_force_reference, nominal_object_params
-from mmr_control.scenario import Scenario, ScenarioError
-from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
+from mmr_ros.node_main import spin_node
 
 TRIGGERS = ('lockstep', 'timer')
 

@@ -27,22 +27,22 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control import qos
-from mmr_control.conversions import (
+from mmr_control.formation import kinematic_control, rate_limit
+from mmr_control.formation_config import FormationConfigError, FormationScenario
+from mmr_control.inbox import PeriodInbox
+from mmr_control.model import MMRModel
+from mmr_control.platform_vdc import PlatformVDC
+from mmr_description import ACTUATED_JOINTS
+from mmr_msgs.msg import JointEffortCommand
+from mmr_ros import qos
+from mmr_ros.conversions import (
     joint_arrays,
     set_stamp_ns,
     stamp_ns,
     twist_to_array,
     yaw_of_quaternion,
 )
-from mmr_control.formation import kinematic_control, rate_limit
-from mmr_control.formation_config import FormationConfigError, FormationScenario
-from mmr_control.inbox import PeriodInbox
-from mmr_control.model import MMRModel
-from mmr_control.node_main import spin_node
-from mmr_control.platform_vdc import PlatformVDC
-from mmr_description import ACTUATED_JOINTS
-from mmr_msgs.msg import JointEffortCommand
+from mmr_ros.node_main import spin_node
 
 TRIGGERS = ('lockstep', 'timer')
 

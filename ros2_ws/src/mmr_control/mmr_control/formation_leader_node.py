@@ -26,13 +26,13 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from mmr_control import qos
-from mmr_control.conversions import set_stamp_ns
 from mmr_control.formation import VirtualLeader
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.model import MMRModel
-from mmr_control.node_main import spin_node
 from mmr_control.platform_vdc import composite_platform_params
+from mmr_ros import qos
+from mmr_ros.conversions import set_stamp_ns
+from mmr_ros.node_main import spin_node
 
 TRIGGERS = ('clock', 'timer')
 

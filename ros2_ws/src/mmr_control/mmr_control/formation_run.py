@@ -43,7 +43,7 @@ from mmr_control.formation import (
     polygon_segment_distance,
 )
 from mmr_control.formation_config import FormationConfigError, FormationScenario
-from mmr_control.node_main import PARENT_ENV
+from mmr_ros.node_main import PARENT_ENV
 
 _STOP_GRACE = 5.0
 
@@ -249,8 +249,8 @@ def record(
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
 
-    from mmr_control import qos
-    from mmr_control.conversions import stamp_ns, yaw_of_quaternion
+    from mmr_ros import qos
+    from mmr_ros.conversions import stamp_ns, yaw_of_quaternion
 
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node('formation_recorder')

@@ -29,8 +29,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from mmr_control.node_main import watch_parent
-from mmr_control.qos import COMMAND, STATE, STATUS
 from mmr_hw import mx64
 from mmr_hw import payload as pl
 from mmr_hw.base_link import BaseLink, XBeeHost
@@ -49,6 +47,8 @@ from mmr_hw.hw_config import (
 from mmr_hw.transport import open_port
 from mmr_hw.wheel_core import DiffDriveOdometry, EncoderUnwrap, SecondOrderFilter, TorqueToSpeed
 from mmr_msgs.msg import JointEffortCommand, ObjectState
+from mmr_ros.node_main import watch_parent
+from mmr_ros.qos import COMMAND, STATE, STATUS
 
 #: Air share above which the radio is treated as full (docs/hw_protocol.md §Budget).
 AIR_SHARE_FULL = 0.7

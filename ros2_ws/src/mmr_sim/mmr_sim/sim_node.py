@@ -27,10 +27,10 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from mmr_control import qos
-from mmr_control.node_main import spin_node
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
+from mmr_ros import qos
+from mmr_ros.node_main import spin_node
 from mmr_sim.config import KNOWN_PARAMS, WorldConfig
 from mmr_sim.layout import default_world
 from mmr_sim.world import SimWorld, WorldState

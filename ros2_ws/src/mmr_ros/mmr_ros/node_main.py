@@ -1,5 +1,5 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""The ``main`` of the mmr nodes (CONVENTIONS §3), written once."""
+"""The ``main`` of the mmr nodes, written once."""
 
 from __future__ import annotations
 
