@@ -17,7 +17,6 @@ import threading
 import time
 
 import numpy as np
-import pinocchio as pin
 import pytest
 import rclpy
 import yaml
@@ -25,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from mmr_control.model import MMRModel
+from mmr_bringup.graph import placements
 from mmr_control.scenario import Scenario
 from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
@@ -45,21 +44,9 @@ DURATION = 3.0  # [s] of trajectory
 
 
 def _start_arms(scenario: Scenario) -> dict[str, np.ndarray]:
-    """Arm angles [rad] grasping the object at the start, per robot (the model's IK, from the
-    scenario's own start placement: the sim's)."""
-    model = MMRModel.from_parameter_set(scenario.params)
-    world = scenario.world_dict()
-    x, y, z, roll, pitch, yaw = world['object']['pose']
-    wMo = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
-    out = {}
-    for r in world['robots']:
-        g = r['grasp']
-        oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3]))
-        _, q_arm = model.solve_grasp_configuration(
-            wMo * oMg, np.array(r['q_arm_guess']), heading=r['heading']
-        )
-        out[r['name']] = q_arm
-    return out
+    """Arm angles [rad] grasping the object at the start, per robot: the run's one start
+    placement (mmr_control.placement, as the sim and the hw node get it)."""
+    return {p.name: np.array(p.q_arm) for p in placements(scenario)}
 
 
 class Probe(Node):

@@ -5,9 +5,10 @@
         [robots:=3] [duration:=10] [out:=runs/x] [backend:=sim|hw] [hw_config:=hw.yaml] \\
         [realtime:=false] [gui:=false] [record:=true]
 
-The node list comes from ``mmr_bringup.graph.node_specs`` and the mode parameters from
-``run_parameters`` (the functions ``mmr run`` uses), read from the same scenario file; the
-effective scenario is written to ``<out>/scenario.yaml`` and every node loads it. Recording uses
+The node list and every node's parameters come from ``mmr_bringup.graph.node_specs`` (the
+function ``mmr run`` uses): the scenario is resolved once into ``<out>/params.yaml`` (and the
+sim's ``<out>/world.yaml``), which every node is given; ``<out>/scenario.yaml`` records what was
+authored. Recording uses
 ``ros2 bag record`` (MCAP) into ``<out>/bag`` instead of the recorder node. The trajectory starts
 as soon as every robot is up (``auto_start``).
 
@@ -41,12 +42,7 @@ def _flag(value: str) -> bool:
 
 
 def _graph(context):
-    from mmr_bringup.graph import (
-        node_specs,
-        run_parameters,
-        scenario_path,
-        write_effective_scenario,
-    )
+    from mmr_bringup.graph import node_specs, scenario_path, write_run_files
     from mmr_bringup.recorder import ros2_bag_record_command
     from mmr_control.scenario import Scenario
 
@@ -59,17 +55,28 @@ def _graph(context):
     )
     stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
     out = Path(arg['out'] or f'runs/{scenario.name}-{scenario.law}-{stamp}')
-    scenario_file = write_effective_scenario(scenario, out)
     backend = arg['backend']
-    specs = node_specs(scenario, scenario_file, backend=backend, hw_config=arg['hw_config'] or None)
-    extra = run_parameters(backend, _flag(arg['realtime']), _flag(arg['gui']), auto_start=True)
+    out.mkdir(parents=True, exist_ok=True)
+    specs, params_file = write_run_files(
+        scenario,
+        out,
+        lambda world_file: node_specs(
+            scenario,
+            backend,
+            hw_config=arg['hw_config'] or None,
+            realtime=_flag(arg['realtime']),
+            gui=_flag(arg['gui']),
+            auto_start=True,
+            world_file=world_file,
+        ),
+    )
     actions = [
         Node(
             package=s.package,
             executable=s.executable,
             name=s.name,
             namespace=s.namespace,
-            parameters=[dict(s.parameters, **extra.get(s.executable, {}))],
+            parameters=[str(params_file.resolve())],
             output='screen',
         )
         for s in specs

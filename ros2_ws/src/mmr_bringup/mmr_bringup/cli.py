@@ -7,10 +7,11 @@
                      [--no-record] [--report]
     mmr report DIR_OR_BAG... [--out OUT]
 
-``mmr run`` starts the backend (sim or hw), the coordinator and one controller per robot as
-separate processes from the same scenario file the launch file reads, shows progress, stops
-everything cleanly at the end or on Ctrl-C, and writes ``DIR/metrics.json``. Each process's
-output goes to ``DIR/logs/<node>.log``.
+``mmr run`` resolves the scenario once into ``DIR/params.yaml`` (every node's parameters) and
+``DIR/world.yaml`` (the sim's world), starts the backend (sim or hw), the coordinator and one
+controller per robot as separate processes with those parameters (the launch file starts the
+same graph), shows progress, stops everything cleanly at the end or on Ctrl-C, and writes
+``DIR/metrics.json``. Each process's output goes to ``DIR/logs/<node>.log``.
 """
 
 from __future__ import annotations
@@ -32,9 +33,8 @@ from mmr_bringup.graph import (
     STARTUP_TIMEOUT,
     NodeSpec,
     node_specs,
-    run_parameters,
     scenario_path,
-    write_effective_scenario,
+    write_run_files,
 )
 from mmr_bringup.metrics import summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
@@ -88,18 +88,16 @@ def _run_env(domain_id: int | None) -> dict[str, str]:
 class _Graph:
     """The child processes of one run; stops all of them, whatever happens."""
 
-    def __init__(self, specs: list[NodeSpec], extra: dict[str, dict], env: dict, logs: Path):
+    def __init__(self, specs: list[NodeSpec], params_file: Path, env: dict, logs: Path):
         self.procs: list[tuple[NodeSpec, subprocess.Popen, Path]] = []
         logs.mkdir(parents=True, exist_ok=True)
         try:
             for spec in specs:
                 exe = executable_path(spec.package, spec.executable)
-                params = dict(spec.parameters, **extra.get(spec.executable, {}))
-                spec = NodeSpec(spec.package, spec.executable, spec.name, spec.namespace, params)
                 log = logs / f'{spec.label().replace("/", "_")}.log'
                 with open(log, 'wb') as fh:
                     proc = subprocess.Popen(
-                        [str(exe), *spec.ros_args()],
+                        [str(exe), *spec.ros_args(params_file.resolve())],
                         env=env,
                         stdout=fh,
                         stderr=subprocess.STDOUT,
@@ -191,18 +189,31 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    scenario_file = write_effective_scenario(scenario, out)
-    env = _run_env(args.domain_id)
-    # mmr run starts the trajectory itself (auto_start off) once the whole graph, this watcher
-    # and the recorder included, has discovered itself, so no sample is lost to discovery.
-    extra = run_parameters(args.backend, args.realtime, args.gui, auto_start=False)
     bag = None if args.no_record else out / 'bag'
     if bag is not None and bag.exists():
         print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
         return 2
-    specs = node_specs(
-        scenario, scenario_file, backend=args.backend, bag=bag, hw_config=args.hw_config
-    )
+    env = _run_env(args.domain_id)
+    # mmr run starts the trajectory itself (auto_start off) once the whole graph, this watcher
+    # and the recorder included, has discovered itself, so no sample is lost to discovery.
+    try:
+        specs, params_file = write_run_files(
+            scenario,
+            out,
+            lambda world_file: node_specs(
+                scenario,
+                args.backend,
+                bag,
+                args.hw_config,
+                realtime=args.realtime,
+                gui=args.gui,
+                auto_start=False,
+                world_file=world_file,
+            ),
+        )
+    except ValueError as exc:  # e.g. a grasp that cannot be reached at the start
+        print(f'mmr run: {exc}', file=sys.stderr)
+        return 2
 
     import threading
 
@@ -241,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     start_future = None
     try:
-        graph = _Graph(specs, extra, env, out / 'logs')
+        graph = _Graph(specs, params_file, env, out / 'logs')
         while not interrupted:
             time.sleep(0.05)
             dead = graph.exited()

@@ -1,26 +1,35 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """The node graph of one run, as data: which executables, in which namespaces, with which
-parameters. ``mmr run`` starts these as processes; the launch file turns the same list into
-``launch_ros`` Nodes, so both start exactly the same graph from the same scenario file.
+parameters. The scenario is resolved here, once: every node's parameters (``params.yaml``, a
+``ros__parameters`` section per node), the sim's world (``world.yaml``) and the start placement
+(:mod:`mmr_control.placement`). No node opens the scenario file. ``mmr run`` starts these as
+processes; the launch file turns the same list into ``launch_ros`` Nodes, so both start exactly
+the same graph with the same parameters.
 """
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from mmr_control.placement import Placement, start_headings, start_placements
 from mmr_control.scenario import Scenario
+from mmr_description import LINKS
 
 __all__ = [
     'BACKENDS',
     'STARTUP_TIMEOUT',
     'NodeSpec',
     'node_specs',
-    'run_parameters',
+    'placements',
+    'sim_world',
     'write_effective_scenario',
+    'write_run_files',
     'scenario_path',
 ]
 
@@ -28,28 +37,6 @@ __all__ = [
 BACKENDS = ('sim', 'hw')
 #: Wall seconds the graph may take to come up (the sim holds step 0 that long) [s].
 STARTUP_TIMEOUT = 60.0
-
-
-def run_parameters(
-    backend: str = 'sim', realtime: bool = False, gui: bool = False, auto_start: bool = True
-) -> dict[str, dict[str, Any]]:
-    """Per-executable parameters of a run's mode, added to :func:`node_specs`' ones.
-
-    Lockstep simulation pairs every message by its step; real time (``realtime`` or the
-    hardware) runs the coordinator and the controllers on timers on the latest inputs.
-    ``auto_start`` False leaves the trajectory's start to a ``/coordinator/start`` call (what
-    ``mmr run`` does once its watcher and the recorder are connected).
-    """
-    trigger = 'timer' if (realtime or backend == 'hw') else 'lockstep'
-    return {
-        'sim': {
-            'mode': 'realtime' if realtime else 'lockstep',
-            'gui': gui,
-            'startup_timeout': STARTUP_TIMEOUT,
-        },
-        'coordinator': {'trigger': trigger, 'auto_start': auto_start},
-        'controller': {'trigger': trigger},
-    }
 
 
 @dataclass(frozen=True)
@@ -62,12 +49,19 @@ class NodeSpec:
     namespace: str = '/'
     parameters: dict[str, Any] = field(default_factory=dict)
 
-    def ros_args(self) -> list[str]:
-        """The ``--ros-args`` part of the command line (node name, namespace, parameters)."""
+    def ros_args(self, params_file: Path | None = None) -> list[str]:
+        """The ``--ros-args`` part of the command line: name, namespace and the parameters (the
+        run's ``params.yaml``, or ``-p`` for each value without one)."""
         args = ['--ros-args', '-r', f'__node:={self.name}', '-r', f'__ns:={self.namespace}']
+        if params_file is not None:
+            return args + ['--params-file', str(params_file)]
         for key, value in self.parameters.items():
             args += ['-p', f'{key}:={_param_literal(value)}']
         return args
+
+    def fqn(self) -> str:
+        """The node's fully qualified name, e.g. ``/mmr1/controller`` (its params.yaml key)."""
+        return f'{self.namespace.rstrip("/")}/{self.name}'
 
     def label(self) -> str:
         return f'{self.namespace.rstrip("/")}/{self.name}'.lstrip('/') or self.name
@@ -100,62 +94,176 @@ def scenario_path(name_or_path: str) -> Path:
 def write_effective_scenario(scenario: Scenario, out_dir: Path) -> Path:
     """Write the scenario with its overrides applied to ``out_dir/scenario.yaml``.
 
-    Every node reads this one file, so the sim, the coordinator and the controllers run exactly
-    the same scenario, and the output folder records what ran.
+    What was authored, with the ``mmr run`` overrides baked in; no node reads it (the nodes run
+    from ``params.yaml``, :func:`write_run_files`), the report does.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / 'scenario.yaml'
-    tmp = path.with_suffix('.yaml.tmp')
-    tmp.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
-    tmp.replace(path)
+    _write_yaml(path, scenario.to_dict())
     return path
+
+
+def _gains(gains: Mapping[str, Any]) -> dict[str, Any]:
+    """``gains.<name>`` parameters, numbers as doubles (ROS parameters are typed)."""
+    out = {}
+    for k, v in gains.items():
+        out[f'gains.{k}'] = [float(x) for x in v] if isinstance(v, list | tuple) else float(v)
+    return out
+
+
+def _trajectory(config: Mapping[str, Any]) -> dict[str, Any]:
+    out = {}
+    for k, v in config.items():
+        if k == 'type':
+            out['trajectory.type'] = str(v)
+        elif isinstance(v, list | tuple):
+            out[f'trajectory.{k}'] = [float(x) for x in v]
+        else:
+            out[f'trajectory.{k}'] = float(v)
+    return out
+
+
+def _scales(truth: Mapping[str, Any], kind: str, robot: str) -> list[float]:
+    """Per-link scales of one robot (``<robot>/<link>`` winning over ``<link>``), LINKS order."""
+    table = truth.get(kind) or {}
+    if not any(k in table for link in LINKS for k in (link, f'{robot}/{link}')):
+        return []
+    return [float(table.get(f'{robot}/{link}', table.get(link, 1.0))) for link in LINKS]
+
+
+def placements(scenario: Scenario) -> list[Placement]:
+    """Every robot's start (platform pose, arm angles) for the scenario: the one solve."""
+    headings = start_headings(scenario.trajectory(), [r.heading for r in scenario.robots])
+    return start_placements(
+        scenario.params,
+        scenario.object_start_pose(),
+        scenario.robot_names,
+        [r.grasp for r in scenario.robots],
+        headings,
+    )
+
+
+def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:
+    """The sim's world (``mmr_sim`` ``WorldConfig.from_dict``, docs/sim.md) of a scenario.
+
+    The robots are given with their grasp and their solved start (:func:`placements`); timing
+    is not in the world (the sim's ``control_period`` and ``physics_rate_hz`` parameters).
+    """
+    world = copy.deepcopy(dict(scenario.world))
+    world['params'] = scenario.params
+    world['object'] = {'pose': scenario.object_start_pose()}
+    world['robots'] = [
+        {'name': r.name, 'grasp': list(r.grasp), 'base': list(p.base), 'q_arm': list(p.q_arm)}
+        for r, p in zip(scenario.robots, starts, strict=True)
+    ]
+    return world
 
 
 def node_specs(
     scenario: Scenario,
-    scenario_file: Path,
     backend: str = 'sim',
     bag: Path | None = None,
     hw_config: Path | None = None,
+    *,
+    realtime: bool = False,
+    gui: bool = False,
+    auto_start: bool = True,
+    world_file: Path | None = None,
 ) -> list[NodeSpec]:
-    """The nodes of a run: the backend, the coordinator and one controller per robot.
+    """The nodes of a run with every parameter they run with: the scenario resolved once.
 
     Parameters
     ----------
     scenario : Scenario
         The validated scenario (its robot list decides the controllers).
-    scenario_file : Path
-        The file every node loads (``write_effective_scenario``).
     backend : {'sim', 'hw'}
         PyBullet simulation, or the lab hardware node.
     bag : Path, optional
         Record every mmr topic into this rosbag2 folder (the ``recorder`` node); None: no bag.
     hw_config : Path, optional
         The hardware YAML of the ``hw`` node (ports, ids, directions; docs/hw.md).
+    realtime, gui : bool
+        Pace the sim by the wall clock; open its GUI.
+    auto_start : bool
+        False leaves the trajectory's start to a ``/coordinator/start`` call (what ``mmr run``
+        does once its watcher and the recorder are connected).
+    world_file : Path, optional
+        Where the sim's world (:func:`sim_world`) is written (:func:`write_run_files`).
+
+    Lockstep simulation pairs every message by its step; real time (``realtime`` or the
+    hardware) runs the coordinator and the controllers on timers on the latest inputs.
     """
     if backend not in BACKENDS:
         raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
-    scenario_file = str(Path(scenario_file).resolve())
-    # The sim owns the clock; every other node runs on it (use_sim_time) in simulation.
-    common = {'scenario_file': scenario_file, 'use_sim_time': backend == 'sim'}
+    trigger = 'timer' if (realtime or backend == 'hw') else 'lockstep'
+    sim_time = backend == 'sim'
+    period = scenario.control_period
+    law = {'law': scenario.law, 'params': scenario.params, 'control_period': period}
     specs = []
     if backend == 'sim':
-        specs.append(NodeSpec('mmr_sim', 'sim', 'sim', '/', {'scenario_file': scenario_file}))
+        specs.append(
+            NodeSpec(
+                'mmr_sim',
+                'sim',
+                'sim',
+                '/',
+                {
+                    'world_file': '' if world_file is None else str(Path(world_file).resolve()),
+                    'params': scenario.params,
+                    'robots': len(scenario.robots),
+                    'control_period': period,
+                    'mode': 'realtime' if realtime else 'lockstep',
+                    'gui': gui,
+                    'startup_timeout': STARTUP_TIMEOUT,
+                },
+            )
+        )
     else:
-        hw = {'scenario_file': scenario_file}
+        hw: dict[str, Any] = {
+            'robots': list(scenario.robot_names),
+            'params': scenario.params,
+            'control_rate': 1.0 / period,
+            'grasps': [float(v) for r in scenario.robots for v in r.grasp],
+        }
+        for p in placements(scenario):
+            hw[f'{p.name}.initial_pose'] = list(p.base)
         if hw_config is not None:
             hw['config_file'] = str(Path(hw_config).resolve())
         specs.append(NodeSpec('mmr_hw', 'hw', 'hw', '/', hw))
-    specs.append(NodeSpec('mmr_control', 'coordinator', 'coordinator', '/', dict(common)))
+    coordinator = {
+        **law,
+        'scenario_name': scenario.name,
+        'duration': scenario.duration,
+        'robots': list(scenario.robot_names),
+        'grasps': [float(v) for r in scenario.robots for v in r.grasp],
+        **_trajectory(scenario.trajectory_config),
+        'internal_force.lambda_d': [
+            float(v) for v in scenario.internal_force.get('lambda_d') or []
+        ],
+        'internal_force.enabled': bool(scenario.internal_force.get('enabled', True)),
+        'wrench_source': scenario.wrench_source,
+        'trigger': trigger,
+        'auto_start': auto_start,
+        **_gains(scenario.gains),
+        'use_sim_time': sim_time,
+    }
+    specs.append(NodeSpec('mmr_control', 'coordinator', 'coordinator', '/', coordinator))
+    truth = scenario.world.get('truth') or {}
     for robot in scenario.robots:
+        controller = {
+            **law,
+            'robot': robot.name,
+            'trigger': trigger,
+            'wrench_source': scenario.wrench_source,
+            'observer.bandwidth': float(scenario.observer['bandwidth']),
+            'observer.model': scenario.observer['model'],
+            'observer.mass_scale': _scales(truth, 'mass_scale', robot.name),
+            'observer.inertia_scale': _scales(truth, 'inertia_scale', robot.name),
+            **_gains(scenario.gains),
+            'use_sim_time': sim_time,
+        }
         specs.append(
-            NodeSpec(
-                'mmr_control',
-                'controller',
-                'controller',
-                f'/{robot.name}',
-                dict(common, robot=robot.name),
-            )
+            NodeSpec('mmr_control', 'controller', 'controller', f'/{robot.name}', controller)
         )
     if bag is not None:
         specs.append(
@@ -164,7 +272,33 @@ def node_specs(
                 'recorder',
                 'recorder',
                 '/',
-                {'output': str(Path(bag).resolve()), 'use_sim_time': backend == 'sim'},
+                {'output': str(Path(bag).resolve()), 'use_sim_time': sim_time},
             )
         )
     return specs
+
+
+def write_run_files(
+    scenario: Scenario, out_dir: Path, specs_for: Callable[[Path], list[NodeSpec]]
+) -> tuple[list[NodeSpec], Path]:
+    """Write what a run runs with: ``scenario.yaml`` (as authored, overrides applied),
+    ``world.yaml`` (the sim's world) and ``params.yaml`` (a ``ros__parameters`` section per node).
+
+    ``specs_for(world_file)`` gives the node list (:func:`node_specs` with the run's options).
+    Returns the node list and the params.yaml path.
+    """
+    write_effective_scenario(scenario, out_dir)
+    world_file = out_dir / 'world.yaml'
+    specs = specs_for(world_file)
+    if any(s.executable == 'sim' for s in specs):
+        _write_yaml(world_file, sim_world(scenario, placements(scenario)))
+    params = {s.fqn(): {'ros__parameters': dict(s.parameters)} for s in specs}
+    path = out_dir / 'params.yaml'
+    _write_yaml(path, params)
+    return specs, path
+
+
+def _write_yaml(path: Path, data: Any) -> None:
+    tmp = path.with_suffix('.yaml.tmp')
+    tmp.write_text(yaml.safe_dump(data, sort_keys=False, default_flow_style=None))
+    tmp.replace(path)

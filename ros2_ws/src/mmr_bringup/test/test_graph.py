@@ -1,29 +1,40 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""The graph of a run, as data: the same for ``mmr run`` and the launch file."""
+"""The graph of a run, as data: the scenario resolved once into every node's parameters."""
 
 import ast
+import math
 import pathlib
 
+import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
 from mmr_bringup.graph import (
     NodeSpec,
     node_specs,
-    run_parameters,
+    placements,
     scenario_path,
-    write_effective_scenario,
+    sim_world,
+    write_run_files,
 )
+from mmr_control.model import MMRModel
+from mmr_control.node_config import VALIDATORS, gain_specs, node_spec
 from mmr_control.scenario import Scenario
+from mmr_ros.param_spec import check_value, load_spec
+from mmr_sim.config import WorldConfig
 
 HERE = pathlib.Path(__file__).resolve().parent
 LAUNCH = HERE.parent / 'launch' / 'mmr.launch.py'
+SRC = HERE.parents[1]
+SIM_SPEC = SRC / 'mmr_sim' / 'mmr_sim' / 'sim_params.yaml'
 
 
 def test_one_controller_per_robot_in_its_namespace(tmp_path):
     sc = Scenario.load(scenario_path('ch4_sim_3robots'))
-    path = write_effective_scenario(sc, tmp_path)
-    specs = node_specs(sc, path, bag=tmp_path / 'bag')
+    specs, params_file = write_run_files(
+        sc, tmp_path, lambda w: node_specs(sc, bag=tmp_path / 'bag', world_file=w)
+    )
     labels = [s.label() for s in specs]
     assert labels == [
         'sim',
@@ -33,34 +44,92 @@ def test_one_controller_per_robot_in_its_namespace(tmp_path):
         'mmr3/controller',
         'recorder',
     ]
-    for s in specs:
-        # Every node reads the one effective scenario file.
-        if s.executable != 'recorder':
-            assert s.parameters['scenario_file'] == str(path.resolve())
+    # No node is given the scenario file: each gets its own resolved values.
+    assert not any('scenario_file' in s.parameters for s in specs)
     assert specs[2].parameters['robot'] == 'mmr1' and specs[2].namespace == '/mmr1'
+    assert specs[2].parameters['law'] == sc.law
+    assert specs[2].parameters['control_period'] == sc.control_period
+    assert {k[6:]: v for k, v in specs[2].parameters.items() if k.startswith('gains.')} == {
+        k: float(v) for k, v in sc.gains.items()
+    }
     # The sim owns /clock; the others follow it.
     assert 'use_sim_time' not in specs[0].parameters
     assert specs[1].parameters['use_sim_time'] is True
-    # The file on disk reloads to the same scenario (overrides baked in).
-    back = Scenario.load(path)
+    # params.yaml holds exactly these sections, keyed by the nodes' full names.
+    data = yaml.safe_load(params_file.read_text())
+    assert list(data) == ['/sim', '/coordinator', '/mmr1/controller', '/mmr2/controller',
+                          '/mmr3/controller', '/recorder']  # fmt: skip
+    assert data['/mmr3/controller']['ros__parameters'] == specs[4].parameters
+    # scenario.yaml reloads to the same scenario (what was authored, overrides baked in).
+    back = Scenario.load(tmp_path / 'scenario.yaml')
     assert back.robots == sc.robots and back.law == sc.law
+
+
+@pytest.mark.parametrize('name', ['ch4_sim', 'ch5_sim2', 'ch7_sim_slow', 'ch6_exp1', 'ch4_exp'])
+def test_every_parameter_is_declared_and_valid(name, tmp_path):
+    for law in ('vdc', 'sliding_mode', 'backstepping'):
+        sc = Scenario.load(scenario_path(name), law=law)
+        for spec in node_specs(sc, world_file=tmp_path / 'w.yaml'):
+            if spec.executable == 'sim':
+                declared = load_spec(SIM_SPEC, 'sim')
+            elif spec.executable in ('coordinator', 'controller'):
+                declared = {**node_spec(spec.executable), **gain_specs(law)}
+            else:
+                continue
+            extra = sorted(set(spec.parameters) - set(declared) - {'use_sim_time'})
+            assert not extra, f'{spec.label()}: parameters it does not declare: {extra}'
+            for pname, value in spec.parameters.items():
+                if pname in declared:
+                    why = check_value(declared[pname], value, VALIDATORS)
+                    assert why is None, f'{spec.label()}: {why}'
+            missing = [
+                n
+                for n, s in declared.items()
+                if n not in spec.parameters and check_value(s, s.default, VALIDATORS)
+            ]
+            assert not missing, f'{spec.label()}: required and not given: {missing}'
+
+
+def test_the_start_placement_puts_every_hand_on_its_grasp(tmp_path):
+    sc = Scenario.load(scenario_path('ch4_sim_3robots'))
+    starts = placements(sc)
+    model = MMRModel.from_parameter_set(sc.params)
+    x, y, z, roll, pitch, yaw = sc.object_start_pose()
+    wMo = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
+    for r, p in zip(sc.robots, starts, strict=True):
+        q = model.configuration(np.array(p.base), np.r_[0.0, 0.0, p.q_arm])
+        oMg = pin.SE3(pin.rpy.rpyToMatrix(*r.grasp[3:]), np.array(r.grasp[:3]))
+        err = pin.log6(model.frame_placement('grasp', q).inverse() * (wMo * oMg)).vector
+        assert np.linalg.norm(err) < 1e-8
+        # By default the platforms face away from the direction of travel (+x here).
+        assert math.cos(p.base[2]) == pytest.approx(-1.0, abs=0.2)
+    # The sim's world is the same placement, and the sim's loader accepts it.
+    world = sim_world(sc, starts)
+    assert [r['base'] for r in world['robots']] == [list(p.base) for p in starts]
+    cfg = WorldConfig.from_dict(dict(world, physics_dt=0.001, control_period=sc.control_period))
+    assert [r.name for r in cfg.robots] == list(sc.robot_names)
+    # ...and the hw node gets the platform poses of that one placement.
+    hw = node_specs(sc, backend='hw')[0].parameters
+    assert [hw[f'mmr{i + 1}.initial_pose'] for i in range(3)] == [list(p.base) for p in starts]
 
 
 def test_hw_backend_runs_on_timers_and_wall_time(tmp_path):
     sc = Scenario.load(scenario_path('ch4_exp'))
-    path = write_effective_scenario(sc, tmp_path)
-    specs = node_specs(sc, path, backend='hw', hw_config=tmp_path / 'hw.yaml')
+    specs = node_specs(sc, backend='hw', hw_config=tmp_path / 'hw.yaml')
     assert specs[0].executable == 'hw'
     assert specs[0].parameters['config_file'] == str((tmp_path / 'hw.yaml').resolve())
+    assert specs[0].parameters['robots'] == ['mmr1', 'mmr2']
+    assert specs[0].parameters['control_rate'] == pytest.approx(1.0 / sc.control_period)
     assert all(s.parameters.get('use_sim_time') is False for s in specs[1:])
-    extra = run_parameters('hw')
-    assert extra['controller']['trigger'] == extra['coordinator']['trigger'] == 'timer'
-    assert run_parameters('sim')['controller']['trigger'] == 'lockstep'
+    assert specs[1].parameters['trigger'] == specs[2].parameters['trigger'] == 'timer'
+    sim = node_specs(sc)
+    assert sim[1].parameters['trigger'] == sim[2].parameters['trigger'] == 'lockstep'
+    assert node_specs(sc, realtime=True)[0].parameters['mode'] == 'realtime'
     with pytest.raises(ValueError, match="backend must be one of"):
-        node_specs(sc, path, backend='gazebo')
+        node_specs(sc, backend='gazebo')
 
 
-def test_ros_args_are_what_ros2_run_takes():
+def test_ros_args_are_what_ros2_run_takes(tmp_path):
     spec = NodeSpec(
         'mmr_control',
         'controller',
@@ -68,21 +137,17 @@ def test_ros_args_are_what_ros2_run_takes():
         '/mmr2',
         {'robot': 'mmr2', 'use_sim_time': True, 'gains': [1.0, 2.5]},
     )
-    assert spec.ros_args() == [
+    assert spec.fqn() == '/mmr2/controller'
+    assert spec.ros_args(tmp_path / 'params.yaml') == [
         '--ros-args',
         '-r',
         '__node:=controller',
         '-r',
         '__ns:=/mmr2',
-        '-p',
-        'robot:=mmr2',
-        '-p',
-        'use_sim_time:=true',
-        '-p',
-        'gains:=[1.0, 2.5]',
+        '--params-file',
+        str(tmp_path / 'params.yaml'),
     ]
-    # Values are YAML, as ros2 parses them.
-    assert yaml.safe_load('[1.0, 2.5]') == [1.0, 2.5]
+    assert spec.ros_args()[-2:] == ['-p', 'gains:=[1.0, 2.5]']
 
 
 def test_unknown_scenario_name_lists_the_shipped_ones():
@@ -95,12 +160,18 @@ def test_launch_file_builds_the_graph_from_the_same_functions():
     # graph and its parameters come from mmr_bringup.graph, the bag from the recorder's command.
     tree = ast.parse(LAUNCH.read_text())
     names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
-    assert {
-        'node_specs',
-        'run_parameters',
-        'write_effective_scenario',
-        'ros2_bag_record_command',
-        'Scenario',
-    } <= names
+    assert {'node_specs', 'write_run_files', 'ros2_bag_record_command', 'Scenario'} <= names
     funcs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert 'generate_launch_description' in funcs
+
+
+def test_no_node_reads_the_scenario():
+    """The nodes run from their parameters alone: none loads a scenario or is given its file."""
+    nodes = [p for p in SRC.glob('*/*/*.py') if p.stem.endswith('_node')]
+    transport = {'sim_node', 'hw_node', 'coordinator_node', 'controller_node', 'recorder_node'}
+    assert transport <= {p.stem for p in nodes}
+    nodes = [p for p in nodes if p.stem in transport]
+    for p in nodes:
+        text = p.read_text()
+        for word in ('Scenario', 'scenario_file', 'mmr_control.scenario'):
+            assert word not in text, f'{p.relative_to(SRC)} mentions {word}'

@@ -25,17 +25,16 @@ import time
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control.force_observer import observer_for
+from mmr_control.force_observer import ForceObserver, observer_model
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_robot_controller
 from mmr_control.model import MMRModel
+from mmr_control.node_config import VALIDATORS, gain_specs, gains_of, node_spec
 from mmr_control.robot_control import ContactReference, RobotState
-from mmr_control.scenario import Scenario, ScenarioError
-from mmr_description import ACTUATED_JOINTS
+from mmr_description import ACTUATED_JOINTS, LINKS
 from mmr_msgs.msg import ContactReference as ContactReferenceMsg
 from mmr_msgs.msg import ControllerState, JointEffortCommand
 from mmr_ros import qos
@@ -50,8 +49,8 @@ from mmr_ros.conversions import (
     yaw_of_quaternion,
 )
 from mmr_ros.node_main import spin_node
+from mmr_ros.params import declare, on_change
 
-TRIGGERS = ('lockstep', 'timer')
 #: theta_names is sent with every this many controller_state messages (and the first).
 _NAMES_EVERY = 200
 
@@ -61,42 +60,28 @@ class ControllerNode(Node):
 
     def __init__(self) -> None:
         super().__init__('controller')
-        for name, default, desc in (
-            ('scenario_file', '', 'scenario YAML the graph runs (law, gains, parameter set)'),
-            ('robot', '', 'robot name in the scenario, e.g. mmr1 (default: the namespace)'),
-            ('trigger', 'lockstep', f'when the law runs: {" | ".join(TRIGGERS)}'),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        path = self.get_parameter('scenario_file').value
-        if not path:
-            raise ValueError('parameter scenario_file: required (the scenario YAML to run)')
-        try:
-            self.scenario = Scenario.load(path)
-        except ScenarioError as e:
-            raise ValueError(f'parameter scenario_file: {e}') from None
-        robot = self.get_parameter('robot').value or self.get_namespace().strip('/')
-        if robot not in self.scenario.robot_names:
-            raise ValueError(
-                f'parameter robot: {robot!r} is not a robot of scenario {self.scenario.name} '
-                f'({", ".join(self.scenario.robot_names)})'
-            )
-        self.robot = robot
-        self.trigger = self.get_parameter('trigger').value
-        if self.trigger not in TRIGGERS:
-            raise ValueError(f'parameter trigger: {self.trigger!r} is not one of {TRIGGERS}')
-        self.period = self.scenario.control_period
+        p = declare(self, node_spec('controller'), VALIDATORS)
+        self.robot = p['robot'] or self.get_namespace().strip('/')
+        self.law_name = p['law']
+        self.gain_specs = gain_specs(self.law_name)
+        gains = gains_of(declare(self, self.gain_specs, VALIDATORS))
+        self.trigger = p['trigger']
+        self.wrench_source = p['wrench_source']
+        self.period = p['control_period']
         self.period_ns = int(round(self.period * 1e9))
         self.law = make_robot_controller(
-            self.scenario.law,
-            MMRModel.from_parameter_set(self.scenario.params),
-            self.scenario.gains,
+            self.law_name, MMRModel.from_parameter_set(p['params']), gains
         )
+        on_change(self, self.gain_specs, self._set_gains, VALIDATORS)
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
         self._inbox = PeriodInbox(('joint_states', 'odom', 'contact_reference'), self.period_ns)
         self._wrench: WrenchStamped | None = None
         # The force observer runs on every new joint state (its applied efforts are the torque
         # held over the period before it; the last command if the backend gives no efforts).
-        self.observer = observer_for(self.scenario, robot)
+        self.observer = ForceObserver(
+            observer_model(p['params'], p['observer.model'], _truth(p), self.robot),
+            p['observer.bandwidth'],
+        )
         self._obs_inbox = PeriodInbox(('joint_states', 'odom'), self.period_ns)
         self._odom: Odometry | None = None
         self._obs_ns: int | None = None
@@ -118,9 +103,17 @@ class ControllerNode(Node):
         if self.trigger == 'timer':
             self.create_timer(self.period, self._on_timer)
         self.get_logger().info(
-            f'{robot}: law {self.scenario.law} (gains {self.scenario.gain_set}), '
-            f'{self.scenario.params}, period {self.period} s, trigger {self.trigger}'
+            f'{self.robot}: law {self.law_name}, {p["params"]}, period {self.period} s, '
+            f'trigger {self.trigger}'
         )
+
+    def _set_gains(self, changes: dict) -> str | None:
+        """``ros2 param set`` of gains: applied from the next control period on."""
+        try:
+            self.law.set_gains(gains_of(changes))
+        except ValueError as e:
+            return str(e)
+        return None
 
     # -- inputs -----------------------------------------------------------------------------------
     def _on_js(self, m: JointState) -> None:
@@ -211,14 +204,14 @@ class ControllerNode(Node):
         m = ControllerState()
         set_stamp_ns(m.header, ns)
         m.step = k
-        m.law = self.scenario.law
+        m.law = self.law_name
         e = self.law.pose_error
         m.position_error = [float(x) for x in e[:3]]
         m.orientation_error = [float(x) for x in e[3:]]
         m.signals = [float(x) for x in self.law.signals]
         m.signal_names = list(self.law.signal_names) if self._steps % _NAMES_EVERY == 0 else []
-        # The wrench error against the source the coordinator uses (scenario wrench_source).
-        w = self._estimate if self.scenario.wrench_source == 'observer' else self._wrench
+        # The wrench error against the source the coordinator uses (wrench_source).
+        w = self._estimate if self.wrench_source == 'observer' else self._wrench
         if w is not None:
             m.wrench_error = [float(x) for x in ref.wrench_required - wrench_to_array(w.wrench)]
         th = self.law.theta_hat()
@@ -240,6 +233,20 @@ def _efforts(js: JointState, index: dict[str, int]) -> np.ndarray | None:
         if i is not None:
             tau[i] = e
     return tau if np.all(np.isfinite(tau)) else None
+
+
+def _truth(p: dict) -> dict:
+    """The observer's ``truth`` scales ({kind: {link: scale}}) from the per-link parameters."""
+    out = {}
+    for kind in ('mass_scale', 'inertia_scale'):
+        values = p[f'observer.{kind}']
+        if values and len(values) != len(LINKS):
+            raise ValueError(
+                f'parameter observer.{kind}: expected {len(LINKS)} values ({", ".join(LINKS)}), '
+                f'got {len(values)}'
+            )
+        out[kind] = dict(zip(LINKS, values, strict=False))
+    return out
 
 
 def main(args=None) -> None:

@@ -24,15 +24,15 @@ import numpy as np
 import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from mmr_control.grasp import Grasp
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_object_policy
+from mmr_control.node_config import VALIDATORS, gain_specs, gains_of, node_spec
 from mmr_control.object_control import internal_force_reference, nominal_object_params
-from mmr_control.scenario import Scenario, ScenarioError
+from mmr_control.trajectory import trajectory_from_config
 from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
 from mmr_ros import qos
 from mmr_ros.conversions import (
@@ -47,12 +47,7 @@ from mmr_ros.conversions import (
     wrench_to_array,
 )
 from mmr_ros.node_main import spin_node
-
-TRIGGERS = ('lockstep', 'timer')
-
-
-def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    return pin.rpy.rpyToMatrix(roll, pitch, yaw)
+from mmr_ros.params import declare, on_change
 
 
 class CoordinatorNode(Node):
@@ -60,45 +55,54 @@ class CoordinatorNode(Node):
 
     def __init__(self) -> None:
         super().__init__('coordinator')
-        for name, default, desc in (
-            ('scenario_file', '', 'scenario YAML the graph runs'),
-            ('trigger', 'lockstep', f'when the object level runs: {" | ".join(TRIGGERS)}'),
-            ('auto_start', True, 'start the trajectory as soon as every robot is up'),
-            ('status_period', 0.1, 'wall time between /coordinator/status messages [s]'),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        path = self.get_parameter('scenario_file').value
-        if not path:
-            raise ValueError('parameter scenario_file: required (the scenario YAML to run)')
-        try:
-            sc = Scenario.load(path)
-        except ScenarioError as e:
-            raise ValueError(f'parameter scenario_file: {e}') from None
-        self.scenario = sc
-        self.trigger = self.get_parameter('trigger').value
-        if self.trigger not in TRIGGERS:
-            raise ValueError(f'parameter trigger: {self.trigger!r} is not one of {TRIGGERS}')
-        status_period = self.get_parameter('status_period').value
-        if not status_period > 0.0:
-            raise ValueError(f'parameter status_period: {status_period} must be positive')
-        self.period = sc.control_period
+        p = declare(self, node_spec('coordinator'), VALIDATORS)
+        self.law_name = p['law']
+        self.gain_specs = gain_specs(self.law_name)
+        gains = gains_of(declare(self, self.gain_specs, VALIDATORS))
+        self.scenario_name = p['scenario_name']
+        self.duration = p['duration']
+        self.trigger = p['trigger']
+        self.period = p['control_period']
         self.period_ns = int(round(self.period * 1e9))
-        self.robots = sc.robot_names
-        placements = [pin.SE3(_rpy(*r.grasp[3:]), np.array(r.grasp[:3])) for r in sc.robots]
-        grasp = Grasp([(p.rotation, p.translation) for p in placements])
+        self.robots = tuple(p['robots'])
+        g = p['grasps']
+        if len(g) != 6 * len(self.robots):
+            raise ValueError(
+                f'parameter grasps: {len(g)} numbers for {len(self.robots)} robots '
+                f'(expected 6 per robot)'
+            )
+        placements = [
+            pin.SE3(pin.rpy.rpyToMatrix(*g[6 * i + 3 : 6 * i + 6]), np.array(g[6 * i : 6 * i + 3]))
+            for i in range(len(self.robots))
+        ]
+        self.grasp = Grasp([(m.rotation, m.translation) for m in placements])
         # F_int^d is the published reference even when the law does not control it
         # (internal_force.enabled: false, Fig. 5.13a).
-        self.F_int_d = internal_force_reference(grasp, sc.internal_force.get('lambda_d'))
+        self.F_int_d = self._internal_force(p['internal_force.lambda_d'])
+        self._force_control = p['internal_force.enabled']
         # The law's object level from the registry (docs/laws.md).
         self.core = make_object_policy(
-            sc.law,
+            self.law_name,
             placements,
-            nominal_object_params(sc.params),
-            sc.gains,
+            nominal_object_params(p['params']),
+            gains,
             self.F_int_d,
-            internal_force_control=sc.internal_force.get('enabled', True),
+            internal_force_control=self._force_control,
         )
-        self.trajectory = sc.trajectory()
+        traj = {k.split('.', 1)[1]: v for k, v in p.items() if k.startswith('trajectory.')}
+        try:
+            self.trajectory = trajectory_from_config(
+                {k: v for k, v in traj.items() if v is not None}
+            )
+        except (ValueError, TypeError) as e:
+            raise ValueError(f'parameters trajectory.*: {e}') from None
+        wrench_source = p['wrench_source']
+        status_period = p['status_period']
+        tunable = {
+            **self.gain_specs,
+            **{n: s for n, s in node_spec('coordinator').items() if not s.read_only},
+        }
+        on_change(self, tunable, self._on_set, VALIDATORS)
         self.phase = 'waiting'
         self.errors: list[str] = []
         self.t_start_ns: int | None = None
@@ -117,7 +121,7 @@ class CoordinatorNode(Node):
         )
         self.create_subscription(ObjectState, '/object/state', self._on_state, qos.STATE)
         # The contact wrenches: measured by the backend, or the controllers' force observers.
-        wrench_topic = 'ee_wrench_estimate' if sc.wrench_source == 'observer' else 'ee_wrench'
+        wrench_topic = 'ee_wrench_estimate' if wrench_source == 'observer' else 'ee_wrench'
         for r in self.robots:
             self.create_subscription(
                 WrenchStamped,
@@ -133,10 +137,35 @@ class CoordinatorNode(Node):
             status_period, self._publish_status, clock=rclpy.clock.Clock()
         )
         self.get_logger().info(
-            f'scenario {sc.name}: {len(self.robots)} robots, law {sc.law}, '
-            f'{sc.duration:g} s, trigger {self.trigger}, contact wrenches from /<robot>/'
-            f'{wrench_topic}'
+            f'scenario {self.scenario_name or "(unnamed)"}: {len(self.robots)} robots, law '
+            f'{self.law_name}, {self.duration:g} s, trigger {self.trigger}, contact wrenches '
+            f'from /<robot>/{wrench_topic}'
         )
+
+    def _internal_force(self, lambda_d: list[float]) -> np.ndarray:
+        """F_int^d of (5.8)/(7.10) from λ_Id: 3 numbers or 6(N-1); ValueError naming the size."""
+        n = len(self.robots)
+        if lambda_d and len(lambda_d) not in (3, 6 * (n - 1)):
+            raise ValueError(
+                f'parameter internal_force.lambda_d: expected 3 or 6(N-1) = {6 * (n - 1)} '
+                f'numbers, got {len(lambda_d)}'
+            )
+        return internal_force_reference(self.grasp, list(lambda_d) or None)
+
+    def _on_set(self, changes: dict) -> str | None:
+        """``ros2 param set`` of gains or of the internal-force reference."""
+        try:
+            if 'internal_force.lambda_d' in changes:
+                F = self._internal_force(changes['internal_force.lambda_d'])
+                if self._force_control:
+                    self.core.set_internal_force_desired(F)
+                self.F_int_d = F
+            gains = gains_of(changes)
+            if gains:
+                self.core.set_gains(gains)
+        except ValueError as e:
+            return str(e)
+        return None
 
     # -- robots up? -------------------------------------------------------------------------------
     def robots_seen(self) -> list[str]:
@@ -198,7 +227,7 @@ class CoordinatorNode(Node):
         t = (ns - self.t_start_ns) * 1e-9
         if self.phase == 'stopped':
             t = self._frozen_t
-        elif t >= self.scenario.duration and self.phase == 'running':
+        elif t >= self.duration and self.phase == 'running':
             self.phase = 'finished'
         self._last_elapsed = t
         desired = self.trajectory.sample(t)
@@ -233,11 +262,11 @@ class CoordinatorNode(Node):
         m = CoordinatorStatus()
         m.header.stamp = self.get_clock().now().to_msg()
         m.phase = self.phase
-        m.scenario = self.scenario.name
+        m.scenario = self.scenario_name
         m.robots_expected = list(self.robots)
         m.robots_seen = self.robots_seen()
         m.elapsed = float(self._last_elapsed)
-        m.duration = float(self.scenario.duration)
+        m.duration = float(self.duration)
         m.errors = list(self.errors)
         self._pub_status.publish(m)
 

@@ -1,11 +1,11 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Scenario files: one YAML says everything about a run, and every node reads the same file.
+"""Scenario files: one YAML says everything about a run.
 
 A scenario names the parameter set, the robots and where each grasps the object, the object
 trajectory, the control law and its named gain set, the internal-force reference, the
-workspace, and the simulated "truth" (model mismatch and disturbances). The sim node, the
-coordinator, every controller, the ``mmr`` command and the launch file all load it through
-:meth:`Scenario.load`, so each fact has one place. The schema is in ``docs/scenarios.md``.
+workspace, and the simulated "truth" (model mismatch and disturbances). The ``mmr`` command and
+the launch file load it through :meth:`Scenario.load` and resolve it once into every node's
+parameters (``mmr_bringup.graph``); no node reads it. The schema is in ``docs/scenarios.md``.
 
 No rclpy here: loading and validating a scenario is pure.
 """
@@ -276,55 +276,6 @@ class Scenario:
             'wrench_source': self.wrench_source,
             'observer': dict(self.observer),
         }
-
-    def travel_heading(self) -> float:
-        """Direction [rad] in which the object starts to move (world xy), 0 if it does not."""
-        traj = self.trajectory()
-        # The first instant with a measurable velocity (point-to-point starts at rest).
-        for t in (1e-3, 1e-2, 0.1, 0.5, 1.0):
-            v = traj.sample(min(t, traj.duration)).dx[:2]
-            if math.hypot(*v) > 1e-9:
-                return math.atan2(v[1], v[0])
-        return 0.0
-
-    def start_headings(self) -> list[float]:
-        """Each robot's platform heading at the start [rad]: given, or backing along the travel.
-
-        The arm stands at d behind the driven axle (docs/models.md). With the grasp held, the
-        platform's heading is the one motion the grasp does not fix, and it behaves like the
-        heading of a unicycle steered by an off-axle point: stable when that point leads the
-        motion, unstable when it trails. Behind the axle it leads when the platform reverses, so
-        by default the platforms face away from the travel direction and back along it.
-        """
-        default = self.travel_heading() + math.pi
-        default = math.atan2(math.sin(default), math.cos(default))
-        return [default if r.heading is None else r.heading for r in self.robots]
-
-    def world_dict(self) -> dict[str, Any]:
-        """The sim's world mapping (``mmr_sim`` ``WorldConfig.from_dict``) for this scenario.
-
-        Each robot starts at its grasp with its platform along its heading, the waist turned
-        towards the hand's approach direction (the initial guess of the grasp solver).
-        """
-        world = copy.deepcopy(dict(self.world))
-        world['params'] = self.params
-        world['control_period'] = self.control_period
-        pose = self.object_start_pose()
-        world['object'] = {'pose': pose}
-        robots = []
-        for r, heading in zip(self.robots, self.start_headings(), strict=True):
-            approach = pose[5] + r.grasp[5]
-            waist = math.atan2(math.sin(approach - heading), math.cos(approach - heading))
-            robots.append(
-                {
-                    'name': r.name,
-                    'grasp': list(r.grasp),
-                    'heading': heading,
-                    'q_arm_guess': [waist, -0.78, 0.78, 0.0],
-                }
-            )
-        world['robots'] = robots
-        return world
 
 
 # -- helpers -------------------------------------------------------------------------------------

@@ -53,15 +53,6 @@ def test_thesis_gain_sets_are_the_printed_numbers():
     ]
 
 
-def test_world_dict_carries_the_one_copy_of_shared_facts():
-    s = Scenario.from_dict(BASE)
-    w = s.world_dict()
-    assert w['params'] == 'thesis_sim'
-    assert w['object']['pose'] == [2.0, 0.5, 1.0, 0.0, 0.0, 0.0]  # the trajectory's start
-    assert [r['name'] for r in w['robots']] == ['mmr1', 'mmr2']
-    assert w['truth']['mass_scale']['object'] == 1.3
-
-
 def test_ring_layout_gives_any_count_facing_the_centre():
     d = copy.deepcopy(BASE)
     d['robots'] = {'layout': 'ring', 'count': 2, 'radius': 0.5}
@@ -145,4 +136,4 @@ def test_to_dict_round_trips_with_overrides_baked_in():
     back = Scenario.from_dict(yaml.safe_load(yaml.safe_dump(s.to_dict())))
     assert back.law == 'computed_torque' and back.duration == 4.0
     assert back.robots == s.robots and back.gains == s.gains
-    assert back.world_dict() == s.world_dict()
+    assert back.to_dict() == s.to_dict()

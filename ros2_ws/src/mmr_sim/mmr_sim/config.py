@@ -22,7 +22,9 @@ class RobotConfig:
 
     Either ``grasp`` (the grasp frame {T_ic} in the object frame, ^oT_ic, as x y z [m] roll pitch
     yaw [rad]; the base pose and arm angles are solved so the grasp frame lands there) or
-    ``base`` (x y [m], phi [rad]) with ``q_arm`` (arm joint angles [rad]).
+    ``base`` (x y [m], phi [rad]) with ``q_arm`` (arm joint angles [rad]); or all three: a grasp
+    with its placement already solved (what a run's bringup writes, from
+    :mod:`mmr_control.placement`), checked to put the grasp frame on the object.
     """
 
     name: str
@@ -176,15 +178,20 @@ class WorldConfig:
             guess = _vec(guess, None, f'{key}.q_arm_guess') if guess is not None else None
             base = _vec(r['base'], 3, f'{key}.base') if r.get('base') is not None else None
             q_arm = _vec(r['q_arm'], None, f'{key}.q_arm') if r.get('q_arm') is not None else None
-            if grasp is not None and (base is not None or q_arm is not None):
-                raise ValueError(f'{key}: give either "grasp" or "base" with "q_arm", not both')
+            if (base is None) != (q_arm is None):
+                raise ValueError(f'{key}: "base" and "q_arm" go together')
+            if grasp is not None and base is not None and (guess or r.get('heading')) is not None:
+                raise ValueError(
+                    f'{key}: a solved placement (grasp with base and q_arm) takes no '
+                    '"q_arm_guess" or "heading"'
+                )
             if grasp is None and (base is None or q_arm is None):
                 raise ValueError(f'{key}: needs "grasp" (^oT_ic) or both "base" and "q_arm"')
             if grasp is not None and object_pose is None:
                 raise ValueError(f'{key}.grasp: a grasp needs an object (key "object")')
             heading = r.get('heading')
             if heading is not None:
-                if grasp is None:
+                if grasp is None or base is not None:
                     raise ValueError(f'{key}.heading: only with "grasp" (it is solved for)')
                 heading = _float(heading, f'{key}.heading')
             robots.append(RobotConfig(name, grasp, guess, base, q_arm, heading))

@@ -14,24 +14,24 @@ command). See docs/sim.md.
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
 import yaml
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from mmr_control.scenario import Scenario, ScenarioError
+from mmr_control.node_config import VALIDATORS
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
 from mmr_ros.node_main import spin_node
-from mmr_sim.config import KNOWN_PARAMS, WorldConfig
+from mmr_ros.param_spec import load_spec
+from mmr_ros.params import declare
+from mmr_sim.config import WorldConfig
 from mmr_sim.layout import default_world
 from mmr_sim.world import SimWorld, WorldState
 
@@ -89,90 +89,8 @@ class SimNode(Node):
 
     # --- parameters ----------------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
-        specs = [
-            (
-                'scenario_file',
-                '',
-                'scenario YAML (docs/scenarios.md) the whole graph runs; when set it gives the '
-                'world, the parameter set, the robots and the control period, and world_file, '
-                'params, robots and control_period are not used',
-            ),
-            (
-                'world_file',
-                '',
-                'YAML world file (schema: docs/sim.md); empty: the default world '
-                'of "robots" robots around the object',
-            ),
-            ('params', 'thesis_sim', f'parameter set of mmr_description, one of {KNOWN_PARAMS}'),
-            ('robots', 2, 'number of robots N (with a world file it must match the file) [-]'),
-            ('mode', 'lockstep', 'stepping mode: lockstep | realtime'),
-            ('physics_rate_hz', 1000.0, 'physics rate [Hz]'),
-            ('control_period', 0.005, 'control period [s], a whole number of physics steps'),
-            (
-                'command_timeout',
-                0.5,
-                'lockstep: wall time to wait for the commands of a step '
-                '[s]; realtime: how long a command is held [s]',
-            ),
-            (
-                'republish_period',
-                0.05,
-                'lockstep: re-publish the state of a step while waiting '
-                'for its commands, every this wall time [s]',
-            ),
-            (
-                'startup_timeout',
-                10.0,
-                'lockstep: wall time to wait at start until every robot '
-                'has a command publisher [s] (0: do not wait)',
-            ),
-            ('status_period', 0.1, 'wall time between /sim/status messages [s]'),
-            ('gui', False, 'open the PyBullet GUI'),
-            (
-                'grasp_radius',
-                0.0,
-                'default world: grasp distance from the object origin [m] '
-                '(0: half the object y size)',
-            ),
-            (
-                'object_pose',
-                [0.0],
-                'default world: object pose x y z [m] roll pitch yaw [rad] '
-                '([0.0]: the parameter set default)',
-            ),
-        ]
-        out = {}
-        for name, default, desc in specs:
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-            out[name] = self.get_parameter(name).value
-        if out['mode'] not in MODES:
-            raise ValueError(f'parameter mode: {out["mode"]!r} is not one of {MODES}')
-        if out['params'] not in KNOWN_PARAMS:
-            raise ValueError(
-                f'parameter params: unknown parameter set {out["params"]!r}; known: {KNOWN_PARAMS}'
-            )
-        if out['robots'] < 1:
-            raise ValueError(f'parameter robots: {out["robots"]} must be at least 1')
-        for name in (
-            'physics_rate_hz',
-            'control_period',
-            'command_timeout',
-            'republish_period',
-            'status_period',
-        ):
-            v = out[name]
-            if not (isinstance(v, float) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f'parameter {name}: {v!r} must be a positive number')
-        if not (math.isfinite(out['startup_timeout']) and out['startup_timeout'] >= 0.0):
-            raise ValueError(f'parameter startup_timeout: {out["startup_timeout"]!r} must be >= 0')
-        if out['scenario_file']:
-            try:
-                self._scenario = Scenario.load(out['scenario_file'])
-            except ScenarioError as e:
-                raise ValueError(f'parameter scenario_file: {e}') from None
-            out['control_period'] = self._scenario.control_period
-            out['params'] = self._scenario.params
-            out['robots'] = len(self._scenario.robots)
+        spec = load_spec(Path(__file__).with_name('sim_params.yaml'), 'sim')
+        out = declare(self, spec, VALIDATORS)
         ratio = out['control_period'] * out['physics_rate_hz']
         if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:
             raise ValueError(
@@ -182,10 +100,6 @@ class SimNode(Node):
         return out
 
     def _world_config(self, p: dict) -> WorldConfig:
-        if p['scenario_file']:
-            d = self._scenario.world_dict()
-            d.setdefault('physics_dt', 1.0 / p['physics_rate_hz'])
-            return WorldConfig.from_dict(d)
         if p['world_file']:
             path = Path(p['world_file'])
             try:

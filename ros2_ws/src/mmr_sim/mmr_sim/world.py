@@ -330,7 +330,10 @@ class SimWorld:
             T_wo = _homog(p, q)
         if rc.grasp is not None:
             T_og = _homog(rc.grasp[:3], rpy_to_quat(rc.grasp[3:]))
-            base, q_arm = self._solve_grasp(T_wo @ T_og, rc)
+            if rc.base is not None:
+                base, q_arm = rc.base, rc.q_arm  # solved by the run (mmr_control.placement)
+            else:
+                base, q_arm = self._solve_grasp(T_wo @ T_og, rc)
         else:
             base, q_arm = rc.base, rc.q_arm
         if len(q_arm) != n_arm:
