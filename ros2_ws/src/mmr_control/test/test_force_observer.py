@@ -197,7 +197,7 @@ def test_the_scenario_selects_the_wrench_source_and_the_observer():
     assert sc.observer == {'bandwidth': 50.0, 'model': 'nominal'}
     obs = _ch4(wrench_source='observer')
     assert obs.wrench_source == 'observer'
-    # mmr run writes the effective scenario; every node reads the same choice back.
+    # mmr run writes the effective scenario (DIR/scenario.yaml); it reads back the same choice.
     back = Scenario.from_dict(obs.to_dict())
     assert (back.wrench_source, back.observer) == ('observer', obs.observer)
     d = sc.to_dict()
