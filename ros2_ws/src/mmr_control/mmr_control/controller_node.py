@@ -32,8 +32,8 @@ from sensor_msgs.msg import JointState
 from mmr_control.force_observer import observer_for
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_robot_controller
+from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
-from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import ACTUATED_JOINTS
 from mmr_msgs.msg import ContactReference as ContactReferenceMsg
@@ -186,7 +186,7 @@ class ControllerNode(Node):
         q, qd = joint_arrays(js, self._index)
         p = odom.pose.pose
         base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
-        ref = ContactReference(
+        ref = RobotReference(
             twist_required=twist_to_array(ref_msg.twist_required),
             twist_required_dot=twist_to_array(ref_msg.twist_required_dot),
             wrench_required=wrench_to_array(ref_msg.wrench_required),
@@ -207,7 +207,7 @@ class ControllerNode(Node):
             self.deadline_misses += 1
         self._publish_state(k, ns, ref, compute)
 
-    def _publish_state(self, k: int, ns: int, ref: ContactReference, compute: float) -> None:
+    def _publish_state(self, k: int, ns: int, ref: RobotReference, compute: float) -> None:
         m = ControllerState()
         set_stamp_ns(m.header, ns)
         m.step = k

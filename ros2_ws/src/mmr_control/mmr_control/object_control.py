@@ -149,12 +149,7 @@ class ObjectController:
         self.gains = gains
         self.theta_hat = object_params.theta().copy()
         self.theta_nominal = self.theta_hat.copy()
-        self.F_int_d = np.asarray(internal_force_desired, dtype=float)
-        if self.F_int_d.shape != (6 * (self.N - 1),):
-            raise ValueError(
-                f'internal_force_desired has shape {self.F_int_d.shape}, expected '
-                f'({6 * (self.N - 1)},) for N = {self.N}'
-            )
+        self.F_int_d = self._checked_internal_force(internal_force_desired)
         self.gravity = np.asarray(gravity, dtype=float)
         self.F_int_d_filt = self.F_int_d.copy()  # (4.17) start at the reference
         self.F_int_filt: np.ndarray | None = None  # starts at the first measurement
@@ -164,6 +159,27 @@ class ObjectController:
         self.V_r = np.zeros(6)
         self.F_o_r = np.zeros(6)
         self.F_int = np.zeros(6 * (self.N - 1))
+
+    def _checked_internal_force(self, F_int_d: np.ndarray) -> np.ndarray:
+        F = np.asarray(F_int_d, dtype=float)
+        if F.shape != (6 * (self.N - 1),):
+            raise ValueError(
+                f'internal_force_desired has shape {F.shape}, expected '
+                f'({6 * (self.N - 1)},) for N = {self.N}'
+            )
+        return F
+
+    def set_internal_force_desired(self, F_int_d: np.ndarray) -> None:
+        """A new F_int^d (6(N-1),) of (4.8) from the next ``step`` on.
+
+        The (4.17) filter of the desired internal force keeps its state and moves toward the
+        new value with bandwidth λ_f (no step in the reference the law feeds back), and the
+        adapted θ̂_o is kept. Raises ValueError on a wrong shape or a value not finite.
+        """
+        F = self._checked_internal_force(F_int_d)
+        if not np.all(np.isfinite(F)):
+            raise ValueError(f'internal_force_desired must be finite, got {F}')
+        self.F_int_d = F.copy()
 
     def step(
         self,

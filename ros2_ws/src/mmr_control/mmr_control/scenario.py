@@ -21,6 +21,7 @@ from typing import Any
 
 import yaml
 
+from mmr_control.laws import REGISTRY
 from mmr_control.trajectory import ObjectTrajectory, check_workspace, trajectory_from_config
 
 __all__ = [
@@ -33,16 +34,8 @@ __all__ = [
     'load_gain_sets',
 ]
 
-#: Control laws the controller node implements (``controller`` parameter ``law``).
-LAWS: tuple[str, ...] = (
-    'vdc',
-    'computed_torque',
-    'sliding_mode',
-    'sliding_mode_wang',
-    'sliding_mode_conventional',
-    'vdc_lyapunov',
-    'backstepping',
-)
+#: Control laws the controller node implements (``controller`` parameter ``law``): the registry's.
+LAWS: tuple[str, ...] = tuple(REGISTRY)
 
 _PARAMETER_SETS = ('thesis_sim', 'mob_ets')
 _TOP_KEYS = {

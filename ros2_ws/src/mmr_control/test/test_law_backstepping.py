@@ -17,6 +17,7 @@ from mmr_control.actuator import actuator_regressor
 from mmr_control.grasp import Grasp
 from mmr_control.laws import make_object_policy, make_robot_controller
 from mmr_control.laws.backstepping import body_wrench_torques, switching
+from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
 from mmr_control.object_control import (
     ObjectControlGains,
@@ -25,7 +26,6 @@ from mmr_control.object_control import (
     nominal_object_params,
 )
 from mmr_control.rigid_body import GRAVITY, regressor
-from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import Scenario
 from mmr_control.trajectory import trajectory_from_config
 
@@ -71,7 +71,7 @@ def _kin(model, st, h=1e-6):
 def _ref(model, st, V_r, dV_r, F, pose=None):
     q = model.configuration(st.base, st.q)
     pose = model.frame_placement('grasp', q) if pose is None else pose  # e_1 = 0
-    return ContactReference(V_r, dV_r, F, V_r, dV_r, pose)
+    return RobotReference(V_r, dV_r, F, V_r, dV_r, pose)
 
 
 def _body_jacobians(model, ctrl, q, S):
@@ -141,7 +141,7 @@ def test_sign_terms_reach_the_joints_by_virtual_work(model):
     # body_wrench_torques alone, random wrenches (tree row order = [platform, joint order][rows]).
     Wr = rng.normal(size=(7, 6))
     Wt = np.empty_like(Wr)
-    Wt[ctrl._rows] = Wr
+    Wt[ctrl.body_rows] = Wr
     expected = sum(Jk.T @ Wk for Jk, Wk in zip(Js, Wr, strict=True))
     np.testing.assert_allclose(body_wrench_torques(ctrl.vdc, Wt), expected, atol=1e-9)
 
@@ -180,7 +180,7 @@ def test_update_laws_match_their_equations(model):
     ctrl.step(st, _ref(model, st, V_r, dV_r, np.zeros(6)), DT)
     qd_d = np.linalg.solve(J, V_r)
     qdd_d = np.linalg.solve(J, dV_r - Jdot @ qd_d)
-    tree, rows = ctrl.vdc.tree, ctrl._rows
+    tree, rows = ctrl.vdc.tree, ctrl.body_rows
     Rb = pin.rpy.rpyToMatrix(0.0, 0.0, st.base[2])
     pin.framesForwardKinematics(model.model, model.data, q)
     names = ['root_joint'] + [tree.names[k] for k in ctrl.vdc._perm]

@@ -13,6 +13,7 @@ import pytest
 from mmr_bringup.scenarios import shipped_scenarios
 from mmr_control.grasp import Grasp
 from mmr_control.laws import REGISTRY, get_law, make_object_policy, make_robot_controller
+from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.laws.sliding_mode import (
     SlidingModeRobotController,
     bump,
@@ -21,7 +22,6 @@ from mmr_control.laws.sliding_mode import (
 )
 from mmr_control.model import MMRModel
 from mmr_control.object_control import internal_force_reference, nominal_object_params
-from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import LAWS, Scenario, load_gain_sets
 from mmr_control.trajectory import trajectory_from_config
 
@@ -67,7 +67,7 @@ def test_every_law_builds_both_levels_and_names_its_signals(law, model):
     assert refs.wrench_required.shape == (2, 6)
     ctrl = make_robot_controller(law, model, sc.gains)
     rng = np.random.default_rng(3)
-    ref = ContactReference(
+    ref = RobotReference(
         refs.twist_required[0],
         refs.twist_required_dot[0],
         refs.wrench_required[0],
@@ -143,7 +143,7 @@ def _smc_gains(**kw):
 
 def _ref_at_actual(model, st, V_d):
     q = model.configuration(st.base, st.q)
-    return ContactReference(
+    return RobotReference(
         np.zeros(6), np.zeros(6), np.zeros(6), V_d, np.zeros(6), model.frame_placement('grasp', q)
     )
 
@@ -247,7 +247,7 @@ def test_psi_1_is_the_desired_acceleration_not_the_reference_one(model):
     X = model.frame_placement('grasp', q)
     for offset in (np.zeros(3), np.array([0.02, -0.01, 0.03])):
         X_d = pin.SE3(X.rotation, X.translation + offset)
-        ref = ContactReference(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), dV_d, X_d)
+        ref = RobotReference(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), dV_d, X_d)
         c = SlidingModeRobotController(model, _smc_gains(), 'bump')
         c.step(st, ref, 0.002)
         # Expected: the norm of the V̇_ed passed in, whatever the pose error.

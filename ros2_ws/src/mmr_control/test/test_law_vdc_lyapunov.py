@@ -14,10 +14,10 @@ import pytest
 from mmr_bringup.scenarios import shipped_scenarios
 from mmr_control.grasp import Grasp, object_wrench
 from mmr_control.laws import make_object_policy, make_robot_controller
+from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
 from mmr_control.object_control import internal_force_reference, nominal_object_params
 from mmr_control.rigid_body import GRAVITY
-from mmr_control.robot_control import ContactReference, RobotState
 from mmr_control.scenario import Scenario
 from mmr_control.trajectory import trajectory_from_config
 from mmr_control.vdc import MMRVDC
@@ -40,7 +40,7 @@ def _state(rng):
 
 
 def _ref(V_r, dV_r, F):
-    return ContactReference(V_r, dV_r, F, V_r, dV_r, pin.SE3.Identity())
+    return RobotReference(V_r, dV_r, F, V_r, dV_r, pin.SE3.Identity())
 
 
 def _kin(model, st, h=1e-6):

@@ -11,14 +11,11 @@ import pinocchio as pin
 import pytest
 
 from mmr_control.actuator import actuator_regressor
+from mmr_control.laws import make_robot_controller
+from mmr_control.laws.base import RobotReference, RobotState
+from mmr_control.laws.computed_torque import ComputedTorqueController
+from mmr_control.laws.vdc import VDCRobotController
 from mmr_control.model import MMRModel
-from mmr_control.robot_control import (
-    ComputedTorqueController,
-    ContactReference,
-    RobotState,
-    VDCRobotController,
-    make_robot_controller,
-)
 from mmr_description import ACTUATED_JOINTS, GRASP_FRAME
 
 PARAMS = ('thesis_sim', 'mob_ets')
@@ -100,7 +97,7 @@ def _state(m, rng, min_sigma=0.05):
 
 def _ref(twist_r, dtwist_r, wrench, twist_d=None, dtwist_d=None, pose=None):
     z = np.zeros(6)
-    return ContactReference(
+    return RobotReference(
         twist_required=np.asarray(twist_r, dtype=float),
         twist_required_dot=np.asarray(dtwist_r, dtype=float),
         wrench_required=np.asarray(wrench, dtype=float),
@@ -129,7 +126,7 @@ def test_jdot_matches_pinocchio_spatial_drift(model):
     for _ in range(3):
         state = _state(model, rng)
         tr = Truth(model, state)
-        _, J, Jdot = ctrl._kinematics(state)
+        _, J, Jdot = ctrl.kinematics(state)
         np.testing.assert_allclose(J, tr.J, atol=1e-12)
         drift = tr.frame_acceleration(np.zeros(6))  # spatial, LOCAL: J̇ η
         # The controller's forward difference (ε = 1e-6) is exact to O(ε |v|²).

@@ -1,17 +1,21 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """The registry of control laws: each law's robot-level class and object-level policy.
 
-A law is two pure cores, split as the graph splits (docs/laws.md):
+A law is two pure cores, split as the graph splits (docs/laws.md), whose contract is
+:mod:`mmr_control.laws.base`:
 
-* the **robot level**, run by every ``controller`` node: ``step(state, ref, dt) -> τ`` (6,)
-  with the attributes ``signals``/``signal_names`` (its own error signals, published on
-  ``controller_state``), ``pose_error``, ``theta_hat()``/``theta_names()``;
-* the **object level**, run by the ``coordinator``: ``step(desired, p, R, V_o, F_c, dt) ->
-  ContactReferences`` and the attributes ``grasp``, ``F_int_d``.
+* the **robot level** (:class:`~mmr_control.laws.base.RobotLaw`), run by every ``controller``
+  node: ``step(state, ref, dt) -> τ`` (6,) with the attributes ``signals``/``signal_names``
+  (its own error signals, published on ``controller_state``), ``pose_error``,
+  ``theta_hat()``/``theta_names()``, and ``set_gains(changes)``;
+* the **object level** (:class:`~mmr_control.laws.base.ObjectPolicy`), run by the
+  ``coordinator``: ``step(desired, p, R, V_o, F_c, dt) -> ContactReferences``, the attributes
+  ``grasp``, ``F_int_d``, and ``set_gains(changes)``, ``set_internal_force_desired(F_int_d)``.
 
-Its gain sets are the ``<law>:`` section of ``config/gains.yaml``. :data:`REGISTRY` maps the
-law names of :data:`mmr_control.scenario.LAWS` to :class:`Law` entries; the nodes look laws up
-here and nowhere else. No rclpy.
+One module per law (``vdc``, ``computed_torque``, ``sliding_mode`` for the three Ch. 7 laws,
+``vdc_lyapunov``, ``backstepping``). Its gain sets are the ``<law>:`` section of
+``config/gains.yaml``. :data:`REGISTRY` is the one list of laws (``mmr_control.scenario.LAWS``
+is its keys); the nodes look laws up here and nowhere else. No rclpy.
 """
 
 from __future__ import annotations
@@ -22,17 +26,19 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from mmr_control.laws import backstepping, computed_torque, sliding_mode, vdc, vdc_lyapunov
 from mmr_control.laws.backstepping import BacksteppingObjectPolicy, BacksteppingRobotController
+from mmr_control.laws.base import ObjectPolicy, RobotLaw
+from mmr_control.laws.computed_torque import ComputedTorqueController, ComputedTorqueObjectPolicy
 from mmr_control.laws.sliding_mode import (
     VARIANTS,
     SlidingModeObjectPolicy,
     SlidingModeRobotController,
 )
+from mmr_control.laws.vdc import VDCObjectPolicy, VDCRobotController
 from mmr_control.laws.vdc_lyapunov import VDCLyapunovObjectPolicy, VDCLyapunovRobotController
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ObjectControlGains, ObjectController
 from mmr_control.rigid_body import RigidBodyParams
-from mmr_control.robot_control import ComputedTorqueController, VDCRobotController
 
 __all__ = ['Law', 'REGISTRY', 'get_law', 'make_robot_controller', 'make_object_policy']
 
@@ -59,6 +65,9 @@ class Law:
     force_gain : str or None
         The gain that closes the law's internal-force loop (zeroed, with F_int^d, when a
         scenario turns internal-force control off); None: the law has no such loop.
+    tunable : tuple of str
+        The gains ``set_gains`` may change while running (docs/laws.md, "Gains while
+        running"): every gain of the law but its initial values and structural choices.
     """
 
     name: str
@@ -66,13 +75,14 @@ class Law:
     robot: RobotFactory
     object_policy: ObjectFactory
     force_gain: str | None = None
+    tunable: tuple[str, ...] = ()
 
 
-def _vdc_object(law: str) -> ObjectFactory:
-    def make(placements, params, gains, F_int_d):
-        return ObjectController(placements, params, ObjectControlGains.for_law(law, gains), F_int_d)
-
-    return make
+def _tunable(module) -> tuple[str, ...]:
+    """The gains of a law module, both levels, in order, without its fixed ones."""
+    fixed = getattr(module, 'FIXED', frozenset())
+    names = dict.fromkeys((*module.ROBOT_GAINS, *module.OBJECT_GAINS))
+    return tuple(n for n in names if n not in fixed)
 
 
 def _smc_object(feedforward: bool) -> ObjectFactory:
@@ -90,12 +100,21 @@ def _smc_robot(variant: str) -> RobotFactory:
 
 
 REGISTRY: dict[str, Law] = {
-    'vdc': Law('vdc', 'Ch. 4.4 (4.15)-(4.24)', VDCRobotController, _vdc_object('vdc'), 'K_f'),
+    'vdc': Law(
+        'vdc',
+        'Ch. 4.4 (4.15)-(4.24)',
+        VDCRobotController,
+        VDCObjectPolicy,
+        'K_f',
+        _tunable(vdc),
+    ),
     'computed_torque': Law(
         'computed_torque',
         'Ch. 4.6/6.4 baseline',
         ComputedTorqueController,
-        _vdc_object('computed_torque'),
+        ComputedTorqueObjectPolicy,
+        None,
+        _tunable(computed_torque),
     ),
     **{
         name: Law(
@@ -104,6 +123,7 @@ REGISTRY: dict[str, Law] = {
             _smc_robot(variant),
             _smc_object(feedforward=variant == 'conventional'),
             'K_lambda',  # (7.21)
+            _tunable(sliding_mode),
         )
         for name, variant in VARIANTS.items()
     },
@@ -113,6 +133,7 @@ REGISTRY: dict[str, Law] = {
         VDCLyapunovRobotController,
         VDCLyapunovObjectPolicy,
         'K_p',  # (5.29)
+        _tunable(vdc_lyapunov),
     ),
     'backstepping': Law(
         'backstepping',
@@ -120,6 +141,7 @@ REGISTRY: dict[str, Law] = {
         BacksteppingRobotController,
         BacksteppingObjectPolicy,
         'K_f',  # (6.15)
+        _tunable(backstepping),
     ),
 }
 
@@ -134,7 +156,7 @@ def get_law(name: str) -> Law:
         ) from None
 
 
-def make_robot_controller(law: str, model: MMRModel, gains: Mapping[str, float]):
+def make_robot_controller(law: str, model: MMRModel, gains: Mapping[str, float]) -> RobotLaw:
     """The robot-level controller of ``law`` with its gains."""
     return get_law(law).robot(model, gains)
 
@@ -146,7 +168,7 @@ def make_object_policy(
     gains: Mapping[str, float],
     internal_force_desired: np.ndarray,
     internal_force_control: bool = True,
-):
+) -> ObjectPolicy:
     """The object-level policy of ``law`` (the coordinator's core).
 
     ``internal_force_control=False`` (a scenario's ``internal_force: {enabled: false}``, the

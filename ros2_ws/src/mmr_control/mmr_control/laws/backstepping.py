@@ -62,15 +62,23 @@ No rclpy.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from mmr_control.actuator import THETA_A_NAMES
+from mmr_control.laws.base import (
+    GraspLaw,
+    RobotReference,
+    RobotState,
+    TunableGains,
+    VDCEstimates,
+    diag6,
+    grasp_frame_error,
+    platform_rotation,
+)
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
-from mmr_control.rigid_body import GRAVITY, THETA_NAMES, RigidBodyParams
-from mmr_control.robot_control import ContactReference, RobotState, _Base
+from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 from mmr_control.vdc import MMRVDC
 from mmr_description import ACTUATED_JOINTS, LINKS
 
@@ -79,11 +87,23 @@ __all__ = [
     'BacksteppingObjectPolicy',
     'switching',
     'body_wrench_torques',
+    'ROBOT_GAINS',
+    'OBJECT_GAINS',
+    'REQUIRED',
+    'FIXED',
 ]
 
 _AXES = ('vx', 'vy', 'vz', 'wx', 'wy', 'wz')
 _POSE = ('x', 'y', 'z', 'rx', 'ry', 'rz')
 _SHAPES = ('tanh', 'sat')
+
+#: The gains of each level (the boundary layer is both's), the ones a gain set must give
+#: (``config/gains.yaml``), and the one that cannot change while running (a name, not a number).
+_LAYER = ('boundary_layer', 'boundary_layer_shape')
+ROBOT_GAINS = ('K2_B', 'K3_B', 'K2_v', 'K3_v', 'K_a', 'rho_B', 'rho_a', *_LAYER)
+OBJECT_GAINS = ('K1_o', 'K2_o', 'K3_o', 'rho_o', 'K_f', 'lambda_f', *_LAYER)
+REQUIRED = frozenset({'K1_o', 'K2_o', 'K3_o', 'rho_o', 'K2_B', 'K3_B', 'K_a', 'rho_B', 'rho_a'})
+FIXED = frozenset({'boundary_layer_shape'})
 
 
 def switching(s: np.ndarray, boundary_layer: float = 0.0, shape: str = 'tanh') -> np.ndarray:
@@ -135,10 +155,6 @@ def body_wrench_torques(vdc: MMRVDC, wrenches: np.ndarray) -> np.ndarray:
     return tau[vdc._perm]
 
 
-def _diag6(x) -> np.ndarray:
-    return np.broadcast_to(np.asarray(x, dtype=float), (6,)).copy()
-
-
 def _boundary(gains: Mapping[str, float]) -> tuple[float, str]:
     eps = float(gains.get('boundary_layer', 0.0))
     shape = str(gains.get('boundary_layer_shape', 'tanh'))
@@ -146,7 +162,7 @@ def _boundary(gains: Mapping[str, float]) -> tuple[float, str]:
     return eps, shape
 
 
-class BacksteppingRobotController(_Base):
+class BacksteppingRobotController(VDCEstimates, GraspLaw):
     """One robot's Ch. 6.3 law, (6.17), (6.23)–(6.30) (module docstring).
 
     Parameters
@@ -161,25 +177,16 @@ class BacksteppingRobotController(_Base):
     """
 
     law = 'backstepping'
+    gain_names = ROBOT_GAINS
+    other_gain_names = OBJECT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
 
     def __init__(self, model: MMRModel, gains: Mapping[str, float]) -> None:
-        super().__init__(model)
-        self.vdc = MMRVDC.from_model(model)
+        GraspLaw.__init__(self, model)
+        self.init_estimates(model, actuators=True)
         n = self.vdc.n
-        K2, K3 = _diag6(gains['K2_B']), _diag6(gains['K3_B'])
-        # Rows [platform, joint order] as θ̂ (MMRVDC.evaluate's order): only the platform differs.
-        self.K2 = np.tile(K2, (n + 1, 1))
-        self.K3 = np.tile(K3, (n + 1, 1))
-        self.K2[0] = _diag6(gains.get('K2_v', K2))
-        self.K3[0] = _diag6(gains.get('K3_v', K3))
-        self.K_a = np.full(n, float(gains['K_a']))
-        self.rho_B = float(gains['rho_B'])
-        self.rho_a = float(gains['rho_a'])
-        self.boundary_layer, self.boundary_shape = _boundary(gains)
-        self.theta = self.vdc.true_theta().copy()  # (n + 1, 13): platform, then joint order
-        self.theta_nominal = self.theta.copy()
-        self.theta_a = np.zeros((n, 4))
-        self._rows = np.concatenate([[0], self.vdc._perm + 1])  # [platform, joint order]
+        self.init_gains(gains)
         self.signal_names = (
             tuple(f'grasp/e1_{c}' for c in _POSE)
             + tuple(f'{b}/e2_{c}' for b in LINKS for c in _AXES)
@@ -190,23 +197,29 @@ class BacksteppingRobotController(_Base):
         self.qd_d = np.zeros(n)
         self.tau_switching = np.zeros(n)
 
-    def step(self, state: RobotState, ref: ContactReference, dt: float) -> np.ndarray:
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
+        n = self.vdc.n
+        K2, K3 = diag6(gains['K2_B']), diag6(gains['K3_B'])
+        # Rows [platform, joint order] as θ̂ (MMRVDC.evaluate's order): only the platform differs.
+        a: dict[str, Any] = {'K2': np.tile(K2, (n + 1, 1)), 'K3': np.tile(K3, (n + 1, 1))}
+        a['K2'][0] = diag6(gains.get('K2_v', K2))
+        a['K3'][0] = diag6(gains.get('K3_v', K3))
+        a['K_a'] = np.full(n, float(gains['K_a']))
+        a['rho_B'] = float(gains['rho_B'])
+        a['rho_a'] = float(gains['rho_a'])
+        a['boundary_layer'], a['boundary_shape'] = _boundary(gains)
+        return a
+
+    def step(self, state: RobotState, ref: RobotReference, dt: float) -> np.ndarray:
         """Torques (6,) [N·m] for one period; advances θ̂_B, θ̂_a over ``dt`` [s]."""
-        q, J, Jdot = self._kinematics(state)
-        actual = self._grasp_error(q, ref.pose_desired)
+        q, J, Jdot = self.kinematics(state)
+        actual = self.grasp_error(q, ref.pose_desired)
         # (6.23) e_1 = X_ie − X_ie^d in the grasp frame (the negative of the error toward X^d).
-        Rt = actual.rotation.T
-        self.e1 = -np.concatenate(
-            [
-                Rt @ (ref.pose_desired.translation - actual.translation),
-                pin.log3(Rt @ ref.pose_desired.rotation),
-            ]
-        )
+        self.e1 = -grasp_frame_error(actual, ref.pose_desired)
         # (6.15), (6.17): q̇^d from the object's virtual input carried to this grasp.
         qd_d = np.linalg.solve(J, ref.twist_required)
         qdd_d = np.linalg.solve(J, ref.twist_required_dot - Jdot @ qd_d)
-        c, sn = np.cos(state.base[2]), np.sin(state.base[2])
-        R0 = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+        R0 = platform_rotation(state.base[2])
         vdc, tree = self.vdc, self.vdc.tree
         # (6.24)–(6.30) without the sign terms: Y θ̂ − K_2 e_2 per body (K_2(α − V)), the grasp
         # wrench ^TieF^r − e_1, (6.29) and (6.30) — the VDC evaluation with body gains K_2.
@@ -222,7 +235,7 @@ class BacksteppingRobotController(_Base):
             grasp_wrench=ref.wrench_required - self.e1,
             R0=R0,
         ).copy()
-        rows = self._rows
+        rows = self.body_rows
         e2 = tree.V[rows] - tree.Vr[rows]  # (6.23) e_2 = V_B − α_B, [platform, joint order]
         # (6.26) −K_3 σ(e_2) of every body, propagated by (6.27) and added by linearity.
         F_star, F = tree.F_star.copy(), tree.F.copy()
@@ -233,24 +246,16 @@ class BacksteppingRobotController(_Base):
         tree.F[:] = F + tree.F  # the full F^r of (6.27)
         self.tau[:] = tau + self.tau_switching
         # Adaptation: dθ̂_B/dt = ρ_B Y_B^T (α_B − V_B), dθ̂_a/dt = ρ_a Y_a^T (q̇^d − q̇).
-        self.theta -= dt * self.rho_B * np.einsum('bij,bi->bj', tree.Y[rows], e2)
+        self.adapt_bodies(dt * self.rho_B, -e2)
         s_a = qd_d - state.qd
-        self.theta_a += dt * self.rho_a * tree.Ya[vdc._perm] * s_a[:, None]
+        self.adapt_actuators(dt * self.rho_a, s_a)
         self.e2 = e2
         self.qd_d = qd_d
         self.signals = np.concatenate([self.e1, e2[1:].reshape(-1), e2[0], -s_a])
         return self.tau
 
-    def theta_hat(self) -> np.ndarray:
-        return np.concatenate([self.theta.reshape(-1), self.theta_a.reshape(-1)])
 
-    def theta_names(self) -> list[str]:
-        bodies = [f'{b}/{p}' for b in LINKS for p in THETA_NAMES]
-        actuators = [f'{j}/{p}' for j in ACTUATED_JOINTS for p in THETA_A_NAMES]
-        return bodies + actuators
-
-
-class BacksteppingObjectPolicy(ObjectController):
+class BacksteppingObjectPolicy(TunableGains, ObjectController):
     """The object level of Ch. 6.3: (6.15), (6.16), (6.18)–(6.22) (module docstring).
 
     Parameters
@@ -271,6 +276,20 @@ class BacksteppingObjectPolicy(ObjectController):
         internal_force_desired: np.ndarray,
         gravity: np.ndarray = GRAVITY,
     ) -> None:
+        attrs = self.gain_attributes(gains)
+        ObjectController.__init__(
+            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
+        )
+        self.init_gains(gains)
+        self.e1_o = np.zeros(6)
+        self.e2_o = np.zeros(6)
+
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
+
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(
             K_lambda=float(gains['K1_o']),  # (6.19) = (4.15)
             K_o=float(gains['K2_o']),  # (6.21) −K_2 e_2 = K_2 (α_o − V)
@@ -278,11 +297,13 @@ class BacksteppingObjectPolicy(ObjectController):
             K_f=float(gains.get('K_f', 0.0)),
             lambda_f=float(gains.get('lambda_f', 20.0)),
         )
-        super().__init__(grasp_placements, object_params, base, internal_force_desired, gravity)
-        self.K3_o = _diag6(gains['K3_o'])
-        self.boundary_layer, self.boundary_shape = _boundary(gains)
-        self.e1_o = np.zeros(6)
-        self.e2_o = np.zeros(6)
+        eps, shape = _boundary(gains)
+        return {
+            'gains': base,
+            'K3_o': diag6(gains['K3_o']),
+            'boundary_layer': eps,
+            'boundary_shape': shape,
+        }
 
     def step(self, desired, p, R, V_o, contact_wrenches, dt) -> ContactReferences:
         """One period (arguments as :meth:`ObjectController.step`)."""

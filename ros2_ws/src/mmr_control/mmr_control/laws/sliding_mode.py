@@ -58,14 +58,21 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from math import comb
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from mmr_control.laws.base import (
+    GraspLaw,
+    RobotReference,
+    RobotState,
+    TunableGains,
+    grasp_frame_error,
+)
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
-from mmr_control.robot_control import ContactReference, RobotState, _Base
 
 __all__ = [
     'VARIANTS',
@@ -74,6 +81,10 @@ __all__ = [
     'nominal_passive_torque',
     'SlidingModeRobotController',
     'SlidingModeObjectPolicy',
+    'ROBOT_GAINS',
+    'OBJECT_GAINS',
+    'REQUIRED',
+    'FIXED',
 ]
 
 #: The three Ch. 7 laws: law name -> variant.
@@ -84,6 +95,29 @@ VARIANTS = {
 }
 _AXES = ('vx', 'vy', 'vz', 'wx', 'wy', 'wz')
 _BOUNDS = ('a1_M', 'a2_C', 'a3_Cv', 'a4_G', 'a5_P')
+
+#: The gains of each level (K_p is both's: (7.22) and the object's V_or), the ones a gain set
+#: must give (``config/gains.yaml``), and the ones that cannot change while running: â(0) is an
+#: initial value, the bump order l the smoothness class of (7.31).
+ROBOT_GAINS = (
+    'K_p',
+    'K_s',
+    'K',
+    'beta',
+    's_q',
+    'bump_order',
+    'gamma',
+    'gamma_prime',
+    'tau_gamma',
+    'delta_0',
+    'tau_delta',
+    'a_hat_0',
+    'a_hat_max',
+    'wheel_torque_max',
+)
+OBJECT_GAINS = ('K_p', 'K_lambda', 'lambda_f')
+REQUIRED = frozenset({'K_p', 'K_lambda', 'K_s', 'K'})
+FIXED = frozenset({'a_hat_0', 'bump_order'})
 
 
 def bump(x: np.ndarray | float, b: float, order: int = 2) -> np.ndarray:
@@ -149,7 +183,7 @@ def nominal_passive_torque(
     return S.T @ (M @ (S @ qdd_r) + C @ (S @ qd_r) + g)
 
 
-class SlidingModeRobotController(_Base):
+class SlidingModeRobotController(GraspLaw):
     """One robot's Ch. 7 sliding-mode law (module docstring).
 
     Parameters
@@ -167,38 +201,22 @@ class SlidingModeRobotController(_Base):
     variant : {'bump', 'wang', 'conventional'}
     """
 
+    gain_names = ROBOT_GAINS
+    other_gain_names = OBJECT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
+
     def __init__(self, model: MMRModel, gains: Mapping[str, float], variant: str) -> None:
         super().__init__(model)
         if variant not in VARIANTS.values():
             raise ValueError(f'unknown sliding-mode variant {variant!r}')
         self.variant = variant
         self.law = next(k for k, v in VARIANTS.items() if v == variant)
-        g = dict(gains)
-        self.K_p = float(g['K_p'])
-        self.K_s = float(g['K_s'])
-        self.K = float(g['K'])
-        self.beta = float(g.get('beta', 1.0))
-        self.s_q = float(g.get('s_q', 0.1))
-        self.order = int(g.get('bump_order', 2))
-        # γ_i of (7.36): one number for all five, or five (Γ_a = diag(γ_1..γ_5)).
-        self.gamma = np.broadcast_to(np.asarray(g.get('gamma', 0.0), dtype=float), (5,)).copy()
-        self.gamma_prime = float(g.get('gamma_prime', 0.0))
-        self.tau_gamma = float(g.get('tau_gamma', 10.0))
-        self.delta_0 = float(g.get('delta_0', 1.0))
-        self.tau_delta = float(g.get('tau_delta', 10.0))
-        self.a_hat = np.broadcast_to(np.asarray(g.get('a_hat_0', 0.0), dtype=float), (5,)).copy()
-        # Parameter projection of (7.36) onto [0, â_max] (docs/laws.md): one number or five.
-        self.a_hat_max = np.broadcast_to(
-            np.asarray(g.get('a_hat_max', np.inf), dtype=float), (5,)
+        self.init_gains(gains)
+        self.a_hat = np.broadcast_to(
+            np.asarray(self.gain_values.get('a_hat_0', 0.0), dtype=float), (5,)
         ).copy()
-        if np.any(self.a_hat_max < 0.0):
-            raise ValueError(f'a_hat_max must be non-negative, got {self.a_hat_max}')
         self.a_hat = np.clip(self.a_hat, 0.0, self.a_hat_max)
-        self.wheel_torque_max = float(g.get('wheel_torque_max', np.inf))
-        if not self.wheel_torque_max > 0.0:
-            raise ValueError(
-                f'wheel_torque_max must be positive [N.m], got {self.wheel_torque_max}'
-            )
         self.t = 0.0
         self.signal_names = (
             tuple(f'grasp/s_{c}' for c in _AXES)
@@ -210,16 +228,43 @@ class SlidingModeRobotController(_Base):
         self.tau_ff = np.zeros(6)
         self.U = np.zeros(6)
 
-    def step(self, state: RobotState, ref: ContactReference, dt: float) -> np.ndarray:
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
+        g = gains
+        a: dict[str, Any] = {}
+        a['K_p'] = float(g['K_p'])
+        a['K_s'] = float(g['K_s'])
+        a['K'] = float(g['K'])
+        a['beta'] = float(g.get('beta', 1.0))
+        a['s_q'] = float(g.get('s_q', 0.1))
+        a['order'] = int(g.get('bump_order', 2))
+        # γ_i of (7.36): one number for all five, or five (Γ_a = diag(γ_1..γ_5)).
+        a['gamma'] = np.broadcast_to(np.asarray(g.get('gamma', 0.0), dtype=float), (5,)).copy()
+        a['gamma_prime'] = float(g.get('gamma_prime', 0.0))
+        a['tau_gamma'] = float(g.get('tau_gamma', 10.0))
+        a['delta_0'] = float(g.get('delta_0', 1.0))
+        a['tau_delta'] = float(g.get('tau_delta', 10.0))
+        # Parameter projection of (7.36) onto [0, â_max] (docs/laws.md): one number or five.
+        a['a_hat_max'] = np.broadcast_to(
+            np.asarray(g.get('a_hat_max', np.inf), dtype=float), (5,)
+        ).copy()
+        if np.any(a['a_hat_max'] < 0.0):
+            raise ValueError(f'a_hat_max must be non-negative, got {a["a_hat_max"]}')
+        a['wheel_torque_max'] = float(g.get('wheel_torque_max', np.inf))
+        if not a['wheel_torque_max'] > 0.0:
+            raise ValueError(
+                f'wheel_torque_max must be positive [N.m], got {a["wheel_torque_max"]}'
+            )
+        return a
+
+    def step(self, state: RobotState, ref: RobotReference, dt: float) -> np.ndarray:
         """Torques (6,) [N·m] for one period; advances â by (7.36) over ``dt`` [s]."""
-        q, J, Jdot = self._kinematics(state)
-        actual = self._grasp_error(q, ref.pose_desired)
+        q, J, Jdot = self.kinematics(state)
+        actual = self.grasp_error(q, ref.pose_desired)
         V = J @ state.qd
-        Rt = actual.rotation.T
-        e_p = Rt @ (ref.pose_desired.translation - actual.translation)
-        R_e = Rt @ ref.pose_desired.rotation
         # -e of (7.22) in the grasp frame and its exact rate (as the object level, (4.15)).
-        e_neg = np.concatenate([e_p, pin.log3(R_e)])
+        e_neg = grasp_frame_error(actual, ref.pose_desired)
+        e_p = e_neg[:3]
+        R_e = actual.rotation.T @ ref.pose_desired.rotation
         V_d = ref.twist_desired
         w = V[3:]
         de_neg = np.concatenate(
@@ -278,7 +323,7 @@ class SlidingModeRobotController(_Base):
         return [f'grasp/{n}' for n in _BOUNDS] if self.variant != 'conventional' else []
 
 
-class SlidingModeObjectPolicy(ObjectController):
+class SlidingModeObjectPolicy(TunableGains, ObjectController):
     """The object level of the Ch. 7 laws: desired grasp motion and ``ρ^T λ_Ir`` (7.21).
 
     The desired end-effector poses and twists X_ed, V_ed follow from the object's by (7.16)
@@ -308,6 +353,20 @@ class SlidingModeObjectPolicy(ObjectController):
         object_feedforward: bool,
         gravity: np.ndarray = GRAVITY,
     ) -> None:
+        attrs = self.gain_attributes(gains)
+        ObjectController.__init__(
+            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
+        )
+        self.init_gains(gains)
+        self.object_feedforward = bool(object_feedforward)
+        self.F_int_r = self.F_int_d.copy()
+
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
+
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(
             K_lambda=float(gains['K_p']),
             K_o=0.0,
@@ -315,10 +374,7 @@ class SlidingModeObjectPolicy(ObjectController):
             K_f=0.0,
             lambda_f=float(gains.get('lambda_f', 20.0)),
         )
-        super().__init__(grasp_placements, object_params, base, internal_force_desired, gravity)
-        self.K_lambda_f = float(gains['K_lambda'])
-        self.object_feedforward = bool(object_feedforward)
-        self.F_int_r = self.F_int_d.copy()
+        return {'gains': base, 'K_lambda_f': float(gains['K_lambda'])}
 
     def step(self, desired, p, R, V_o, contact_wrenches, dt) -> ContactReferences:
         """One period (arguments as :meth:`ObjectController.step`)."""

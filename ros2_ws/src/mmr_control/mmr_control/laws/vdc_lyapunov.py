@@ -39,26 +39,40 @@ No rclpy.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
+from mmr_control.laws.base import (
+    GraspLaw,
+    RobotReference,
+    RobotState,
+    TunableGains,
+    VDCEstimates,
+    diag6,
+    platform_rotation,
+)
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
-from mmr_control.rigid_body import GRAVITY, THETA_NAMES, RigidBodyParams
-from mmr_control.robot_control import ContactReference, RobotState, _Base
-from mmr_control.vdc import MMRVDC
-from mmr_description import LINKS
+from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 
-__all__ = ['VDCLyapunovRobotController', 'VDCLyapunovObjectPolicy']
+__all__ = [
+    'VDCLyapunovRobotController',
+    'VDCLyapunovObjectPolicy',
+    'ROBOT_GAINS',
+    'OBJECT_GAINS',
+    'REQUIRED',
+]
 
 _AXES = ('vx', 'vy', 'vz', 'wx', 'wy', 'wz')
 
+#: The gains of each level and the ones a gain set must give (``config/gains.yaml``).
+ROBOT_GAINS = ('Gamma', 'rho_theta')
+OBJECT_GAINS = ('K_lambda', 'K_p', 'lambda_f')
+REQUIRED = frozenset({'Gamma', 'K_p', 'K_lambda', 'rho_theta'})
 
-def _diag6(x) -> np.ndarray:
-    return np.broadcast_to(np.asarray(x, dtype=float), (6,)).copy()
 
-
-class VDCLyapunovRobotController(_Base):
+class VDCLyapunovRobotController(VDCEstimates, GraspLaw):
     """One robot's Ch. 5.4 law, (5.25)–(5.29) (module docstring).
 
     Parameters
@@ -71,54 +85,47 @@ class VDCLyapunovRobotController(_Base):
     """
 
     law = 'vdc_lyapunov'
+    gain_names = ROBOT_GAINS
+    other_gain_names = OBJECT_GAINS
+    positive_gains = REQUIRED
 
     def __init__(self, model: MMRModel, gains: Mapping[str, float]) -> None:
-        super().__init__(model)
-        self.vdc = MMRVDC.from_model(model)
-        self.Gamma = _diag6(gains['Gamma'])
-        self.rho_theta = float(gains['rho_theta'])
-        self.theta = self.vdc.true_theta().copy()  # (n + 1, 13): platform, then joint order
-        self.theta_nominal = self.theta.copy()
-        self._rows = np.concatenate([[0], self.vdc._perm + 1])
+        GraspLaw.__init__(self, model)
+        self.init_estimates(model, actuators=False)  # θ̂ starts at the nominal parameters
+        self.init_gains(gains)
         self.signal_names = tuple(f'grasp/s_{c}' for c in _AXES)
         self.s = np.zeros(6)
         self.U = np.zeros(6)
         self.qd_r = np.zeros(self.vdc.n)
 
-    def step(self, state: RobotState, ref: ContactReference, dt: float) -> np.ndarray:
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
+        return {'Gamma': diag6(gains['Gamma']), 'rho_theta': float(gains['rho_theta'])}
+
+    def step(self, state: RobotState, ref: RobotReference, dt: float) -> np.ndarray:
         """Torques (6,) [N·m] for one period; advances θ̂ by (5.28) over ``dt`` [s]."""
-        q, J, Jdot = self._kinematics(state)
-        self._grasp_error(q, ref.pose_desired)
+        q, J, Jdot = self.kinematics(state)
+        self.grasp_error(q, ref.pose_desired)
         V = J @ state.qd
         V_r = ref.twist_required  # (5.15)
         s = V_r - V  # (5.25)
         qd_r = np.linalg.solve(J, V_r)  # (5.17) through q̇_r
         qdd_r = np.linalg.solve(J, ref.twist_required_dot - Jdot @ qd_r)
-        c, sn = np.cos(state.base[2]), np.sin(state.base[2])
-        R0 = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+        R0 = platform_rotation(state.base[2])
         # (5.26)/(5.27)/(5.29): Γ s − F_e^r at the grasp, Q θ̂ from the bodies (5.19)–(5.22).
         self.U = self.Gamma * s + ref.wrench_required
         self.tau[:] = self.vdc.evaluate(
             state.q, state.qd, qd_r, qdd_r, self.theta, grasp_wrench=self.U, R0=R0
         )
         # (5.28): dθ̂/dt = Γ_θ^{-1} Q^T s = ρ_θ [Y_Bj^T (V_Bj^r − V_Bj)]_j.
-        tree = self.vdc.tree
-        rows = self._rows
-        s_B = tree.Vr[rows] - tree.V[rows]
-        self.theta += dt * self.rho_theta * np.einsum('bij,bi->bj', tree.Y[rows], s_B)
+        s_B = self.body_twist_errors()
+        self.adapt_bodies(dt * self.rho_theta, s_B)
         self.s = s
         self.qd_r = qd_r
         self.signals = s.copy()
         return self.tau
 
-    def theta_hat(self) -> np.ndarray:
-        return self.theta.reshape(-1).copy()
 
-    def theta_names(self) -> list[str]:
-        return [f'{b}/{p}' for b in LINKS for p in THETA_NAMES]
-
-
-class VDCLyapunovObjectPolicy(ObjectController):
+class VDCLyapunovObjectPolicy(TunableGains, ObjectController):
     """The object level of Ch. 5.4: (5.11), (5.15), (5.18), (5.29) (module docstring).
 
     Parameters
@@ -137,6 +144,21 @@ class VDCLyapunovObjectPolicy(ObjectController):
         internal_force_desired: np.ndarray,
         gravity: np.ndarray = GRAVITY,
     ) -> None:
+        attrs = self.gain_attributes(gains)
+        ObjectController.__init__(
+            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
+        )
+        self.init_gains(gains)
+        # The (4.17) filter starts at the reference (zero error, zero commanded squeeze), not at
+        # the first measurement: from 0 the first period would command K_p F_I^d at once.
+        self.F_int_filt = self.F_int_d.copy()
+        self.F_int_r = np.zeros_like(self.F_int_d)
+
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(
             K_lambda=float(gains['K_lambda']),
             K_o=0.0,
@@ -144,12 +166,7 @@ class VDCLyapunovObjectPolicy(ObjectController):
             K_f=0.0,
             lambda_f=float(gains.get('lambda_f', 4.0)),
         )
-        super().__init__(grasp_placements, object_params, base, internal_force_desired, gravity)
-        self.K_p = float(gains['K_p'])
-        # The (4.17) filter starts at the reference (zero error, zero commanded squeeze), not at
-        # the first measurement: from 0 the first period would command K_p F_I^d at once.
-        self.F_int_filt = self.F_int_d.copy()
-        self.F_int_r = np.zeros_like(self.F_int_d)
+        return {'gains': base, 'K_p': float(gains['K_p'])}
 
     def step(self, desired, p, R, V_o, contact_wrenches, dt) -> ContactReferences:
         """One period (arguments as :meth:`ObjectController.step`)."""
