@@ -150,6 +150,8 @@ class ObjectController:
         self.theta_hat = object_params.theta().copy()
         self.theta_nominal = self.theta_hat.copy()
         self.F_int_d = self._checked_internal_force(internal_force_desired)
+        #: False: position control only (F_int^d held at zero, see ``make_object_policy``).
+        self.internal_force_control = True
         self.gravity = np.asarray(gravity, dtype=float)
         self.F_int_d_filt = self.F_int_d.copy()  # (4.17) start at the reference
         self.F_int_filt: np.ndarray | None = None  # starts at the first measurement
@@ -174,8 +176,11 @@ class ObjectController:
 
         The (4.17) filter of the desired internal force keeps its state and moves toward the
         new value with bandwidth λ_f (no step in the reference the law feeds back), and the
-        adapted θ̂_o is kept. Raises ValueError on a wrong shape or a value not finite.
+        adapted θ̂_o is kept. Raises ValueError on a wrong shape, a value not finite, or with
+        internal-force control off (:attr:`internal_force_control`).
         """
+        if not self.internal_force_control:
+            raise ValueError('internal-force control is off: F_int^d stays zero in the law')
         F = self._checked_internal_force(F_int_d)
         if not np.all(np.isfinite(F)):
             raise ValueError(f'internal_force_desired must be finite, got {F}')

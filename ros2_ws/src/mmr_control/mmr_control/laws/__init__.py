@@ -175,10 +175,17 @@ def make_object_policy(
     first test of Ch. 5.5, Fig. 5.13a): position control only. The policy gets F_int^d = 0 and
     the law's :attr:`Law.force_gain` = 0, so it neither feeds forward nor feeds back the
     internal force; the caller still publishes F_int^d as the reference it is measured against.
+    The switch holds while running: the force gain is then not tunable (``set_gains`` raises)
+    and ``set_internal_force_desired`` raises.
     """
     entry = get_law(law)
     if not internal_force_control:
         internal_force_desired = np.zeros_like(np.asarray(internal_force_desired, float))
         if entry.force_gain is not None:
             gains = {**gains, entry.force_gain: 0.0}
-    return entry.object_policy(placements, object_params, gains, internal_force_desired)
+    policy = entry.object_policy(placements, object_params, gains, internal_force_desired)
+    if not internal_force_control:
+        policy.internal_force_control = False
+        if entry.force_gain is not None:
+            policy.fixed_gains = policy.fixed_gains | {entry.force_gain}
+    return policy
