@@ -268,6 +268,11 @@ class BacksteppingObjectPolicy(TunableGains, ObjectController):
         ``boundary_layer_shape`` (as the robot level).
     """
 
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
+
     def __init__(
         self,
         grasp_placements,
@@ -283,11 +288,6 @@ class BacksteppingObjectPolicy(TunableGains, ObjectController):
         self.init_gains(gains)
         self.e1_o = np.zeros(6)
         self.e2_o = np.zeros(6)
-
-    gain_names = OBJECT_GAINS
-    other_gain_names = ROBOT_GAINS
-    positive_gains = REQUIRED
-    fixed_gains = FIXED
 
     def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(

@@ -344,6 +344,11 @@ class SlidingModeObjectPolicy(TunableGains, ObjectController):
     object_feedforward : bool
     """
 
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+    fixed_gains = FIXED
+
     def __init__(
         self,
         grasp_placements,
@@ -360,11 +365,6 @@ class SlidingModeObjectPolicy(TunableGains, ObjectController):
         self.init_gains(gains)
         self.object_feedforward = bool(object_feedforward)
         self.F_int_r = self.F_int_d.copy()
-
-    gain_names = OBJECT_GAINS
-    other_gain_names = ROBOT_GAINS
-    positive_gains = REQUIRED
-    fixed_gains = FIXED
 
     def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(

@@ -136,6 +136,10 @@ class VDCLyapunovObjectPolicy(TunableGains, ObjectController):
         ``K_lambda`` [1/s] (5.11), ``K_p`` [-] (5.29), optional ``lambda_f`` [1/s] (4.17).
     """
 
+    gain_names = OBJECT_GAINS
+    other_gain_names = ROBOT_GAINS
+    positive_gains = REQUIRED
+
     def __init__(
         self,
         grasp_placements,
@@ -153,10 +157,6 @@ class VDCLyapunovObjectPolicy(TunableGains, ObjectController):
         # the first measurement: from 0 the first period would command K_p F_I^d at once.
         self.F_int_filt = self.F_int_d.copy()
         self.F_int_r = np.zeros_like(self.F_int_d)
-
-    gain_names = OBJECT_GAINS
-    other_gain_names = ROBOT_GAINS
-    positive_gains = REQUIRED
 
     def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
         base = ObjectControlGains(
