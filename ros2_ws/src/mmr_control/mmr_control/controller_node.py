@@ -31,12 +31,11 @@ from sensor_msgs.msg import JointState
 from mmr_control.force_observer import ForceObserver, observer_model
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_robot_controller
+from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
 from mmr_control.node_config import VALIDATORS, gain_specs, gains_of, node_spec
-from mmr_control.robot_control import ContactReference, RobotState
 from mmr_description import ACTUATED_JOINTS, LINKS
-from mmr_msgs.msg import ContactReference as ContactReferenceMsg
-from mmr_msgs.msg import ControllerState, JointEffortCommand
+from mmr_msgs.msg import ContactReference, ControllerState, JointEffortCommand
 from mmr_ros import qos
 from mmr_ros.conversions import (
     array_to_wrench,
@@ -96,9 +95,7 @@ class ControllerNode(Node):
         self._pub_estimate = self.create_publisher(WrenchStamped, 'ee_wrench_estimate', qos.STATE)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
-        self.create_subscription(
-            ContactReferenceMsg, 'contact_reference', self._on_ref, qos.COMMAND
-        )
+        self.create_subscription(ContactReference, 'contact_reference', self._on_ref, qos.COMMAND)
         self.create_subscription(WrenchStamped, 'ee_wrench', self._on_wrench, qos.STATE)
         if self.trigger == 'timer':
             self.create_timer(self.period, self._on_timer)
@@ -124,7 +121,7 @@ class ControllerNode(Node):
         self._observer_input('odom', m)
         self._take('odom', m)
 
-    def _on_ref(self, m: ContactReferenceMsg) -> None:
+    def _on_ref(self, m: ContactReference) -> None:
         self._take('contact_reference', m)
 
     def _on_wrench(self, m: WrenchStamped) -> None:
@@ -179,7 +176,7 @@ class ControllerNode(Node):
         q, qd = joint_arrays(js, self._index)
         p = odom.pose.pose
         base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
-        ref = ContactReference(
+        ref = RobotReference(
             twist_required=twist_to_array(ref_msg.twist_required),
             twist_required_dot=twist_to_array(ref_msg.twist_required_dot),
             wrench_required=wrench_to_array(ref_msg.wrench_required),
@@ -200,7 +197,7 @@ class ControllerNode(Node):
             self.deadline_misses += 1
         self._publish_state(k, ns, ref, compute)
 
-    def _publish_state(self, k: int, ns: int, ref: ContactReference, compute: float) -> None:
+    def _publish_state(self, k: int, ns: int, ref: RobotReference, compute: float) -> None:
         m = ControllerState()
         set_stamp_ns(m.header, ns)
         m.step = k
