@@ -9,8 +9,9 @@
 
 ``mmr run`` starts the backend (sim or hw), the coordinator and one controller per robot as
 separate processes from the same scenario file the launch file reads, shows progress, stops
-everything cleanly at the end or on Ctrl-C, and writes ``DIR/metrics.json``. Each process's
-output goes to ``DIR/logs/<node>.log``.
+everything cleanly at the end or on Ctrl-C, and writes ``DIR/metrics.json``, computed from the
+run's bag once the graph has stopped (the function ``mmr report`` uses: :func:`write_metrics`).
+Each process's output goes to ``DIR/logs/<node>.log``.
 """
 
 from __future__ import annotations
@@ -20,12 +21,15 @@ import json
 import math
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from mmr_bringup.graph import (
     BACKENDS,
@@ -36,18 +40,20 @@ from mmr_bringup.graph import (
     scenario_path,
     write_effective_scenario,
 )
-from mmr_bringup.metrics import summary_table
+from mmr_bringup.metrics import METRIC_KEYS, summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
+from mmr_bringup.report_data import ReportError, read_run, run_metrics
 from mmr_bringup.scenarios import shipped_scenarios
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.node_main import PARENT_ENV
 
-__all__ = ['main', 'executable_path']
+__all__ = ['main', 'executable_path', 'write_metrics']
 
 #: Seconds a node gets after SIGINT before SIGTERM, and after SIGTERM before SIGKILL.
 _STOP_GRACE = 10.0
-#: Wall seconds without a new object state, while running, after which the run has stalled.
+#: Wall seconds without progress of the coordinator's scenario time, while running, after which
+#: the run has stalled.
 _STALL_TIMEOUT = 15.0
 
 
@@ -115,22 +121,32 @@ class _Graph:
         return [(s, p.returncode, log) for s, p, log in self.procs if p.poll() is not None]
 
     def stop(self) -> dict[str, int]:
-        """SIGINT every node, then SIGTERM, then SIGKILL; return each exit code."""
+        """SIGINT every node, then SIGTERM, then SIGKILL; return each exit code.
+
+        The recorder stops last, so the bag holds the last messages of the others (the final
+        statuses and deadline-miss counts the metrics read)."""
+        recorder = [x for x in self.procs if x[0].executable == 'recorder']
+        others = [x for x in self.procs if x[0].executable != 'recorder']
+        for group in (others, recorder):
+            self._stop([p for _, p, _ in group])
+        return {s.label(): p.returncode for s, p, _ in self.procs}
+
+    @staticmethod
+    def _stop(procs: list[subprocess.Popen]) -> None:
         for sig, grace in ((signal.SIGINT, _STOP_GRACE), (signal.SIGTERM, _STOP_GRACE)):
-            for _, p, _ in self.procs:
+            for p in procs:
                 if p.poll() is None:
                     try:
                         p.send_signal(sig)
                     except ProcessLookupError:
                         pass
             deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(p.poll() is None for _, p, _ in self.procs):
+            while time.monotonic() < deadline and any(p.poll() is None for p in procs):
                 time.sleep(0.05)
-        for _, p, _ in self.procs:
+        for p in procs:
             if p.poll() is None:
                 p.kill()
                 p.wait()
-        return {s.label(): p.returncode for s, p, _ in self.procs}
 
 
 def _tail(path: Path, lines: int = 1) -> str:
@@ -196,8 +212,11 @@ def run(args: argparse.Namespace) -> int:
     # mmr run starts the trajectory itself (auto_start off) once the whole graph, this watcher
     # and the recorder included, has discovered itself, so no sample is lost to discovery.
     extra = run_parameters(args.backend, args.realtime, args.gui, auto_start=False)
-    bag = None if args.no_record else out / 'bag'
-    if bag is not None and bag.exists():
+    # The metrics come from the bag: --no-record records into a temporary folder, removed once
+    # the metrics are written.
+    scratch = Path(tempfile.mkdtemp(prefix='mmr-run-')) if args.no_record else None
+    bag = out / 'bag' if scratch is None else scratch / 'bag'
+    if bag.exists():
         print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
         return 2
     specs = node_specs(
@@ -224,10 +243,10 @@ def run(args: argparse.Namespace) -> int:
     failure: str | None = None
     graph = None
     rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    monitor = RunMonitor(scenario, recording=bag is not None)
+    monitor = RunMonitor(scenario)
     executor = SingleThreadedExecutor()
     executor.add_node(monitor)
-    # The monitor keeps up with every message in a thread of its own; this thread supervises.
+    # The monitor follows the status topics in a thread of its own; this thread supervises.
     spinner = threading.Thread(target=executor.spin, name='monitor', daemon=True)
     spinner.start()
     previous = signal.getsignal(signal.SIGINT)
@@ -259,12 +278,12 @@ def run(args: argparse.Namespace) -> int:
             if monitor.backend_error is not None:
                 failure = f'the backend reports a fault: {monitor.backend_error}'
                 break
-            last = monitor.last_state_wall
+            last = monitor.last_progress_wall
             if monitor.phase == 'running' and last is not None:
                 if time.monotonic() - last > _STALL_TIMEOUT:
                     failure = (
-                        f'the run stalled: no new /object/state for {_STALL_TIMEOUT:g} s '
-                        f'(see {out / "logs"})'
+                        f'the run stalled: the scenario time on /coordinator/status did not '
+                        f'advance for {_STALL_TIMEOUT:g} s (see {out / "logs"})'
                     )
                     break
             wall = time.monotonic() - started
@@ -293,7 +312,6 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.done()
         codes = graph.stop() if graph is not None else {}
-        time.sleep(0.3)  # the last status messages
         executor.shutdown()
         spinner.join(timeout=5.0)
         signal.signal(signal.SIGINT, previous)
@@ -309,30 +327,84 @@ def run(args: argparse.Namespace) -> int:
     if bad and not failure:
         print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)
         result = result or 1
+    monitor.destroy_node()
+    rclpy.try_shutdown()
+    if failure is None and result == 130:
+        failure = 'interrupted (Ctrl-C)'
+    elif failure is None and result:
+        failure = f'nodes ended with errors: {bad}'
     try:
-        metrics = monitor.metrics()
-        metrics.update(
-            {
-                'scenario': scenario.name,
-                'law': scenario.law,
-                'robots': len(scenario.robots),
-                'complete': result == 0,
-                'exit_codes': codes,
-            }
-        )
-        (out / 'metrics.json').write_text(json.dumps(_jsonable(metrics), indent=2) + '\n')
-        print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
-        outputs = 'metrics.json, scenario.yaml, logs/' + ('' if bag is None else ', bag/')
-        print(f'\n  outputs: {out}/ ({outputs})')
-    except (RuntimeError, ValueError) as exc:
-        print(f'mmr run: no metrics: {exc}', file=sys.stderr)
-        result = result or 1
+        if graph is not None:
+            metrics = write_metrics(
+                out,
+                bag,
+                {
+                    'scenario': scenario.name,
+                    'law': scenario.law,
+                    'robots': len(scenario.robots),
+                    'exit_codes': codes,
+                },
+                failure,
+            )
+            if metrics.get('failure') and not failure:
+                print(f'mmr run: {metrics["failure"]}', file=sys.stderr)
+                result = result or 1
+            print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
+            outputs = 'metrics.json, scenario.yaml, logs/' + ('' if scratch else ', bag/')
+            print(f'\n  outputs: {out}/ ({outputs})')
     finally:
-        monitor.destroy_node()
-        rclpy.try_shutdown()
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     if getattr(args, 'report', False) and (out / 'metrics.json').exists():
         result = report_run(out) or result
     return result
+
+
+def write_metrics(
+    out: Path, bag: Path, run: dict[str, Any], failure: str | None = None
+) -> dict[str, Any]:
+    """Compute a run's metrics from its bag and write them to ``out/metrics.json``.
+
+    Parameters
+    ----------
+    out : Path
+        The run folder (``scenario.yaml`` inside; the bag may be elsewhere).
+    bag : Path
+        The run's bag; one left without ``metadata.yaml`` by a killed recorder is recovered
+        first (:func:`mmr_bringup.recorder.recover_bag`).
+    run : dict
+        What only the run knows (scenario, law, robots, exit codes), added to the metrics.
+    failure : str, optional
+        Why the run failed, if it did.
+
+    Returns
+    -------
+    dict
+        ``run_metrics(read_run(bag))`` (the function and the bag ``mmr report`` uses, so the two
+        are equal) with ``run``, ``complete`` (no failure) and ``failure`` (the reason, or
+        None). A bag without object samples gives NaN metrics (``null``), and ``failure`` says
+        why if the run had not failed already. NaN is written as ``null``.
+    """
+    from mmr_bringup.recorder import RecorderError, recover_bag
+
+    try:
+        if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
+            recover_bag(bag)
+        data = read_run(bag, run_dir=out, allow_empty=True)
+        metrics = run_metrics(data)
+        if not data.t.size and failure is None:
+            failure = (
+                f'no metrics: no /object/reference and /object/state with matching stamps in {bag}'
+            )
+    except (ReportError, RecorderError) as exc:
+        metrics = {key: None for key in METRIC_KEYS}
+        failure = failure or f'no metrics: {exc}'
+    metrics.update(run)
+    metrics['complete'] = failure is None
+    metrics['failure'] = failure
+    metrics = _jsonable(metrics)
+    (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
+    return metrics
 
 
 def _jsonable(x):

@@ -1,8 +1,12 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Run metrics from time series (pure numpy): what ``mmr run`` writes to ``metrics.json``.
+"""Run metrics from time series (pure numpy): the pieces of ``metrics.json``.
+
+``mmr run`` and ``mmr report`` compute ``metrics.json`` with one function,
+:func:`mmr_bringup.report_data.run_metrics`, from the run's bag; it calls these.
 
 Errors are taken after a settling time (2 s by default, "RMS after the first 2 s"): the first
-seconds measure the start transient, not tracking.
+seconds measure the start transient, not tracking. A run shorter than that has NaN (``null`` in
+``metrics.json``) for every figure that needs the samples after it.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import numpy as np
 
 __all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'tracking_metrics']
 
-#: Keys every metrics.json has (issue: closed-loop acceptance).
+#: Keys every metrics.json has (null where a run cannot give them).
 METRIC_KEYS = (
     'position_rms_m',
     'position_max_m',
@@ -24,6 +28,18 @@ METRIC_KEYS = (
     'grasp_error_max_m',
     'deadline_misses',
     'real_time_factor',
+)
+
+
+#: The float figures of :func:`tracking_metrics`.
+_TRACKING_KEYS = (
+    'position_rms_m',
+    'position_max_m',
+    'orientation_rms_rad',
+    'orientation_max_rad',
+    'position_rms_first_m',
+    'position_rms_last_m',
+    'internal_force_rms_n',
 )
 
 
@@ -69,15 +85,15 @@ def tracking_metrics(
         ``position_rms_m``, ``position_max_m``, ``orientation_rms_rad``,
         ``orientation_max_rad``, ``internal_force_rms_n``, ``samples``, and the same position
         figures over the first and last fifth of the kept samples (``position_rms_first_m``,
-        ``position_rms_last_m``) so a run can show its error shrinking.
+        ``position_rms_last_m``) so a run can show its error shrinking. Without a sample after
+        ``settle`` every figure is NaN and ``samples`` is 0.
     """
     t = np.asarray(t, dtype=float)
     keep = t >= settle
     if not np.any(keep):
-        raise ValueError(
-            f'no samples after the {settle} s settling time '
-            f'(run lasted {t.max() if t.size else 0:.2f} s)'
-        )
+        out = {k: float('nan') for k in _TRACKING_KEYS}
+        out['samples'] = 0
+        return out
     pos = np.linalg.norm(np.asarray(p_des) - np.asarray(p_act), axis=1)[keep]
     ang = rotation_angle(np.asarray(r_des), np.asarray(r_act))[keep]
     fifth = max(1, pos.size // 5)

@@ -3,8 +3,8 @@
 
     mmr report DIR_OR_BAG... [--out OUT] [--settle S]
 
-Each input is a run folder of ``mmr run --out DIR`` (its ``bag/``, ``scenario.yaml`` and
-``metrics.json``) or a bag directory. The data come from the bag (:mod:`mmr_bringup.report_data`);
+Each input is a run folder of ``mmr run --out DIR`` (its ``bag/`` and ``scenario.yaml``) or a
+bag directory. The data come from the bag (:mod:`mmr_bringup.report_data`);
 several runs are overlaid in the object-level figures (e.g. VDC against computed torque, as the
 thesis's Fig. 4.15). No rclpy: the report is a pure function of files (docs/report.md).
 """
@@ -27,7 +27,6 @@ from mmr_bringup.metrics import control_chatter, rotation_angle
 from mmr_bringup.report_data import (
     ReportError,
     RunData,
-    compare_metrics,
     group_names,
     read_run,
     run_metrics,
@@ -76,7 +75,6 @@ class ReportResult:
     markdown: Path
     figures: list[Figure]
     metrics: list[dict[str, Any]]
-    differences: list[list[tuple[str, float, float | None]]]
 
 
 # -- figures ---------------------------------------------------------------------------------------
@@ -528,49 +526,15 @@ def metrics_table(runs: Sequence[RunData], metrics: Sequence[dict[str, Any]]) ->
     return '\n'.join(lines)
 
 
-def _difference_lines(run: RunData, diffs) -> list[str]:
-    if run.metrics_json is None:
-        return [f'- {run.label}: no metrics.json beside the bag; nothing to compare.']
-    src = f'`{run.run_dir / "metrics.json"}`'
-    matched = (run.metrics_json.get('messages') or {}).get('matched')
-    count = (
-        [
-            f'  - paired reference/state samples: bag {run.t.size}, metrics.json {matched} '
-            f'(messages one of the two best-effort listeners did not receive)'
-        ]
-        if matched is not None and matched != run.t.size
-        else []
-    )
-    if not diffs:
-        return [
-            f'- {run.label}: every metric agrees with {src} (relative tolerance 1e-6; '
-            f'real-time factor 10 %).',
-            *count,
-        ]
-    out = [f'- {run.label}: **differs** from {src}:']
-    for key, ours, theirs in diffs:
-        shown = 'missing (null)' if theirs is None else f'{theirs:.6g}'
-        out.append(f'  - `{key}`: bag {ours:.6g}, metrics.json {shown}')
-    out += count
-    out.append(
-        '  (metrics.json is computed live by the run\'s monitor; both it and the recorder listen '
-        'best-effort, so a message one of them lost — e.g. the last controller_state or a few '
-        'object states — shows up here; the real-time factor of metrics.json is over wall time, '
-        'the bag\'s from /sim/status.)'
-    )
-    return out
-
-
 def write_markdown(
     out: Path,
     runs: Sequence[RunData],
     metrics: Sequence[dict[str, Any]],
-    diffs: Sequence[list],
     figures: Sequence[Figure],
     inputs: Sequence[str],
     settle: float,
 ) -> Path:
-    """Write ``out/report.md`` (metrics table, comparison, figures, inputs); return its path."""
+    """Write ``out/report.md`` (metrics table, figures, inputs); return its path."""
     lines = [
         '# mmr run report',
         '',
@@ -581,19 +545,18 @@ def write_markdown(
         '',
         metrics_table(runs, metrics),
         '',
-        'Definitions (docs/report.md, as `mmr_bringup/metrics.py`): position error |p_d − p| of '
-        'the object origin, orientation error the angle of R_d Rᵀ, internal-force error the norm '
-        'of the force rows of F_int^d − F_int with F_int from the recorded ee_wrench by (4.8); '
-        'RMS and max over the samples after the settling time. Grasp error max and the '
-        'real-time factor come from /sim/status, deadline misses from the controllers\' last '
-        'controller_state plus the sim\'s missed commands.',
+        'Definitions (docs/report.md): position error |p_d − p| of the object origin, '
+        'orientation error the angle of R_d Rᵀ, internal-force error the norm of the force rows '
+        'of F_int^d − F_int with F_int from the recorded ee_wrench by (4.8); RMS and max over '
+        'the samples after the settling time. Grasp error max and the real-time factor come '
+        'from /sim/status, deadline misses from the controllers\' last controller_state plus '
+        'the sim\'s missed commands. The same function on the same bag gives the run\'s '
+        'metrics.json (`mmr_bringup.report_data.run_metrics`), so with the default settling '
+        'time this table is metrics.json.',
         '',
-        '### Against metrics.json',
+        '## Figures',
         '',
     ]
-    for run, d in zip(runs, diffs, strict=True):
-        lines += _difference_lines(run, d)
-    lines += ['', '## Figures', '']
     for f in figures:
         lines.append(f'- [`{f.file}`]({f.file}): {f.caption}')
     lines += ['']
@@ -607,11 +570,10 @@ def write_markdown(
             if run.scenario is not None
             else 'none (no scenario.yaml beside the bag: no internal forces)'
         )
-        mj = f'`{run.run_dir / "metrics.json"}`' if run.metrics_json is not None else 'none'
         lines.append(
             f'- run {i + 1} ({run.label}): bag `{run.bag}` ({n} messages read on '
             f'{len(run.counts)} topics; {run.t.size} paired object samples over '
-            f'{run.t[-1]:.3f} s); scenario {scen}; metrics.json {mj}.'
+            f'{run.t[-1]:.3f} s); scenario {scen}.'
         )
     path = out / 'report.md'
     path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
@@ -664,7 +626,6 @@ def build_report(
     runs = [read_run(p, progress) for p in inputs]
     _unique_labels(runs)
     metrics = [run_metrics(r, settle) for r in runs]
-    diffs = [compare_metrics(m, r.metrics_json) for m, r in zip(metrics, runs, strict=True)]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     jobs: list[tuple[str, Callable[[], Figure | None]]] = [
@@ -704,9 +665,9 @@ def build_report(
         else:
             progress(f'figure {k + 1}/{len(jobs)} {out / fig.file}')
             figures.append(fig)
-    md = write_markdown(out, runs, metrics, diffs, figures, [str(p) for p in inputs], settle)
+    md = write_markdown(out, runs, metrics, figures, [str(p) for p in inputs], settle)
     progress(f'wrote {md}')
-    return ReportResult(out, md, figures, metrics, diffs)
+    return ReportResult(out, md, figures, metrics)
 
 
 def report_run(run_dir: str | Path) -> int:

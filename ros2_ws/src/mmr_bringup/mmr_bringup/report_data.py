@@ -10,23 +10,22 @@
   placements, and desired ``F_int^d`` from ``/object/reference.internal_force_desired``;
 * per robot: joint torques (``effort_command``), the law's signals and θ̂ (``controller_state``,
   names from the messages that carry them), deadline misses;
-* ``/sim/status``: grasp error and real-time factor.
+* ``/sim/status``: grasp error, missed commands and real-time factor.
 
-The metrics (:func:`run_metrics`) are those of ``mmr_bringup/monitor.py`` (``metrics.json``),
-computed here from the bag with the same pure functions (:func:`~mmr_bringup.metrics.
-tracking_metrics`), so the two can be compared (:func:`compare_metrics`).
+The metrics (:func:`run_metrics`) are ``metrics.json``: ``mmr run`` writes
+``run_metrics(read_run(bag))`` once the graph has stopped, and ``mmr report`` calls the same two
+functions on the same bag, so the two are equal.
 
 Duplicate stamps on one topic (the sim publishes its state before the trajectory starts, all at
-stamp 0): the last message of a stamp is kept, as the monitor's stamp-keyed dictionaries do.
+stamp 0): the last message of a stamp is kept.
 """
 
 from __future__ import annotations
 
-import math
 import re
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -38,11 +37,9 @@ from mmr_control.grasp import Grasp
 from mmr_control.scenario import Scenario, ScenarioError
 
 __all__ = [
-    'METRIC_TOLERANCES',
     'ReportError',
     'RobotSeries',
     'RunData',
-    'compare_metrics',
     'find_bag',
     'grasp_from_scenario',
     'group_names',
@@ -56,24 +53,6 @@ __all__ = [
 #: Topics the report reads (the rest of the bag is skipped without deserialising it).
 _ROBOT_TOPIC = re.compile(r'^/(mmr[0-9]+)/(ee_wrench|effort_command|controller_state)$')
 _OBJECT_TOPICS = ('/object/reference', '/object/state', '/sim/status')
-
-#: Relative tolerance per metric when comparing the bag's metrics with metrics.json [-]. The
-#: tracking metrics are the same computation on the same messages (equal unless one of the two
-#: listeners lost best-effort messages); the real-time factor of metrics.json is sim time over
-#: wall time seen by the monitor, while the bag (stamped in sim time) only has the sim's own
-#: per-status-period values, hence the loose tolerance.
-METRIC_TOLERANCES: dict[str, float] = {
-    'position_rms_m': 1e-6,
-    'position_max_m': 1e-6,
-    'orientation_rms_rad': 1e-6,
-    'internal_force_rms_n': 1e-6,
-    # The run's monitor (a Python subscriber of KEEP_LAST 10) can lose a few of the 500 Hz
-    # commands under load (measured: 0.2 % apart on a 3 s ch4_sim run); lost ones drop pairs.
-    'control_chatter_nm': 0.02,
-    'grasp_error_max_m': 1e-6,
-    'deadline_misses': 0.0,
-    'real_time_factor': 0.1,
-}
 
 
 class ReportError(RuntimeError):
@@ -223,12 +202,11 @@ class RunData:
     run_dir : Path or None
     scenario : Scenario or None
         From ``scenario.yaml`` beside the bag (None if absent: no internal forces then).
-    metrics_json : dict or None
-        ``metrics.json`` beside the bag.
     law : str
     robots : tuple of str
     t0_ns : int
-        First stamp with both a reference and a state [ns]; the time origin.
+        First stamp with both a reference and a state [ns]; the time origin (0 if there is
+        none, see ``read_run(allow_empty=True)``).
     t : (T,) ndarray
         Paired stamps [s] from ``t0_ns``.
     p_des, p_act : (T, 3) ndarray
@@ -254,13 +232,16 @@ class RunData:
     robot : dict of str to RobotSeries
     counts : dict of str to int
         Messages read per topic.
+    stamps : dict of str to int
+        Distinct header stamps of ``/object/reference`` and ``/object/state``.
+    t_last_ns : int
+        Last paired stamp [ns] (0 without one).
     """
 
     label: str
     bag: Path
     run_dir: Path | None
     scenario: Scenario | None
-    metrics_json: dict | None
     law: str
     robots: tuple[str, ...]
     t0_ns: int
@@ -280,6 +261,8 @@ class RunData:
     sim_missed: int
     robot: dict[str, RobotSeries]
     counts: dict[str, int]
+    stamps: dict[str, int] = field(default_factory=dict)
+    t_last_ns: int = 0
 
     @property
     def name(self) -> str:
@@ -304,17 +287,6 @@ def _load_scenario(run_dir: Path | None) -> Scenario | None:
         raise ReportError(f'{run_dir / "scenario.yaml"}: {exc}') from None
 
 
-def _load_metrics_json(run_dir: Path | None) -> dict | None:
-    import json
-
-    if run_dir is None or not (run_dir / 'metrics.json').is_file():
-        return None
-    try:
-        return json.loads((run_dir / 'metrics.json').read_text())
-    except (OSError, ValueError) as exc:
-        raise ReportError(f'{run_dir / "metrics.json"}: not readable JSON: {exc}') from None
-
-
 def _last_named(series: list[tuple[int, Any, Any]]) -> list[str]:
     names: list[str] = []
     for _, _, n in series:
@@ -334,8 +306,10 @@ def _matrix(rows: list[np.ndarray]) -> np.ndarray:
 def read_run(
     path: str | Path,
     progress: Callable[[str], None] | None = None,
+    run_dir: str | Path | None = None,
+    allow_empty: bool = False,
 ) -> RunData:
-    """Read one run's bag (and ``scenario.yaml``/``metrics.json`` beside it).
+    """Read one run's bag (and the ``scenario.yaml`` beside it).
 
     Parameters
     ----------
@@ -343,6 +317,12 @@ def read_run(
         Run folder or bag (:func:`find_bag`).
     progress : callable, optional
         Called with a one-line progress message (start and end of the bag).
+    run_dir : str or Path, optional
+        The run folder holding ``scenario.yaml``, for a bag kept elsewhere (``mmr run
+        --no-record`` records into a temporary folder); default: beside the bag.
+    allow_empty : bool
+        Return a run without object samples (empty ``t``) instead of raising, for the metrics
+        of a run that failed before its trajectory started.
 
     Returns
     -------
@@ -351,15 +331,15 @@ def read_run(
     Raises
     ------
     ReportError
-        No bag, an unreadable bag, no ``/object/state`` or ``/object/reference`` in it, or no
-        stamp at which both were recorded.
+        No bag or an unreadable bag; unless ``allow_empty``, also no ``/object/state`` or
+        ``/object/reference`` in it, or no stamp at which both were recorded.
     """
     from rosbags.highlevel import AnyReader
     from rosbags.highlevel.anyreader import AnyReaderError
 
-    bag, run_dir = find_bag(path)
+    bag, beside = find_bag(path)
+    run_dir = Path(run_dir) if run_dir is not None else beside
     scenario = _load_scenario(run_dir)
-    metrics_json = _load_metrics_json(run_dir)
     started = time.monotonic()
     ref: dict[int, tuple] = {}
     state: dict[int, tuple] = {}
@@ -377,7 +357,7 @@ def read_run(
             ]
             topics = {c.topic for c in reader.connections}
             for needed in ('/object/state', '/object/reference'):
-                if needed not in topics:
+                if needed not in topics and not allow_empty:
                     raise ReportError(
                         f'{bag}: the bag has no {needed} topic: the report needs the object\'s '
                         f'desired and actual pose (topics in the bag: '
@@ -435,15 +415,15 @@ def read_run(
     except AnyReaderError as exc:
         raise ReportError(f'{bag}: cannot read the bag: {exc}') from None
     stamps = sorted(set(ref) & set(state))
-    if not stamps:
+    if not stamps and not allow_empty:
         raise ReportError(
             f'{bag}: no /object/reference and /object/state messages with the same stamp '
             f'({len(ref)} references, {len(state)} states)'
         )
-    t0 = stamps[0]
+    t0 = stamps[0] if stamps else 0
     t = (np.array(stamps, dtype=np.int64) - t0) * 1e-9
-    p_des = np.array([ref[s][0] for s in stamps], dtype=float)
-    p_act = np.array([state[s][0] for s in stamps], dtype=float)
+    p_des = np.array([ref[s][0] for s in stamps], dtype=float).reshape(-1, 3)
+    p_act = np.array([state[s][0] for s in stamps], dtype=float).reshape(-1, 3)
     R_des = quat_to_matrix(np.array([ref[s][1] for s in stamps]))
     R_act = quat_to_matrix(np.array([state[s][1] for s in stamps]))
 
@@ -503,8 +483,9 @@ def read_run(
     name = scenario.name if scenario is not None else bag.parent.name or bag.name
     sim_arr = np.array(sim, dtype=float).reshape(-1, 4)
     if progress:
+        span = t[-1] if t.size else 0.0
         progress(
-            f'read {bag}: {len(stamps)} paired object samples over {t[-1]:.2f} s in '
+            f'read {bag}: {len(stamps)} paired object samples over {span:.2f} s in '
             f'{time.monotonic() - started:.1f} s'
         )
     return RunData(
@@ -512,7 +493,6 @@ def read_run(
         bag=bag,
         run_dir=run_dir,
         scenario=scenario,
-        metrics_json=metrics_json,
         law=law,
         robots=robots,
         t0_ns=t0,
@@ -532,6 +512,8 @@ def read_run(
         sim_missed=int(sim_arr[-1, 3]) if len(sim_arr) else 0,
         robot=series,
         counts=counts,
+        stamps={'/object/reference': len(ref), '/object/state': len(state)},
+        t_last_ns=stamps[-1] if stamps else 0,
     )
 
 
@@ -560,7 +542,7 @@ def unique_efforts(rs: RobotSeries) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
-    """The metrics of ``metrics.json``, from the bag.
+    """The metrics of a run: ``metrics.json`` (``mmr run``) and the table of ``mmr report``.
 
     Parameters
     ----------
@@ -574,24 +556,20 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
         Everything :func:`~mmr_bringup.metrics.tracking_metrics` returns, then
         ``internal_force_rms_n`` — RMS over the kept samples of the Euclidean norm of the force
         rows (3 per robot pair) of ``F_int^d − F_int`` [N] (NaN without a scenario);
-        ``grasp_error_max_m`` — largest ``/sim/status.grasp_error_max`` [m];
-        ``deadline_misses`` — the controllers' last ``deadline_misses`` summed, plus the sim's
-        missed commands [-]; ``real_time_factor`` [-] (:func:`_sim_real_time_factor`);
         ``control_chatter_nm`` [N·m] (:func:`~mmr_bringup.metrics.control_chatter` of every
         robot's ``effort_command``, :func:`unique_efforts`);
-        ``duration_s``; ``scenario``, ``law``, ``robots``.
-
-    Raises
-    ------
-    ReportError
-        The run is shorter than ``settle``.
+        ``grasp_error_max_m`` — largest ``/sim/status.grasp_error_max`` [m] (NaN without one);
+        ``deadline_misses`` — the controllers' last ``deadline_misses`` summed, plus the sim's
+        missed commands [-], and the two parts (``deadline_misses_controllers`` per robot,
+        ``missed_commands_sim``); ``real_time_factor`` [-] (:func:`_sim_real_time_factor`);
+        ``duration_s`` [s] (last paired sample; 0 without one); ``messages`` (distinct stamps
+        of the object reference and state, paired samples, first and last paired stamp [s]);
+        ``scenario``, ``law``, ``robots``. A run shorter than ``settle`` (or without a paired
+        sample) has NaN for every figure that needs the samples after it, never an error.
     """
-    try:
-        out: dict[str, Any] = tracking_metrics(
-            data.t, data.p_des, data.p_act, data.R_des, data.R_act, settle=settle
-        )
-    except ValueError as exc:
-        raise ReportError(f'{data.bag}: {exc}') from None
+    out: dict[str, Any] = tracking_metrics(
+        data.t, data.p_des, data.p_act, data.R_des, data.R_act, settle=settle
+    )
     keep = data.fint_mask & (data.t >= settle)
     if np.any(keep):
         err = (data.fint_des - data.fint_meas)[keep]
@@ -605,55 +583,23 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
     out['grasp_error_max_m'] = (
         float(np.max(data.grasp_error_max)) if data.grasp_error_max.size else float('nan')
     )
-    misses = [rs.deadline_misses for rs in data.robot.values() if rs.deadline_misses is not None]
-    out['deadline_misses'] = int(sum(misses)) + data.sim_missed
+    controllers = {r: int(rs.deadline_misses or 0) for r, rs in data.robot.items()}
+    out['deadline_misses'] = int(sum(controllers.values())) + data.sim_missed
+    out['deadline_misses_controllers'] = controllers
+    out['missed_commands_sim'] = data.sim_missed
     out['real_time_factor'] = _sim_real_time_factor(data.sim_t, data.rtf)
-    out['duration_s'] = float(data.t[-1])
+    out['duration_s'] = float(data.t[-1]) if data.t.size else 0.0
+    out['messages'] = {
+        'object_reference': data.stamps.get('/object/reference', 0),
+        'object_state': data.stamps.get('/object/state', 0),
+        'matched': int(data.t.size),
+        'first_s': data.t0_ns * 1e-9 if data.t.size else None,
+        'last_s': data.t_last_ns * 1e-9 if data.t.size else None,
+    }
     out['scenario'] = data.scenario.name if data.scenario is not None else data.label
     out['law'] = data.law
     out['robots'] = len(data.robots)
     return out
-
-
-def compare_metrics(
-    ours: Mapping[str, Any],
-    recorded: Mapping[str, Any] | None,
-    tolerances: Mapping[str, float] = METRIC_TOLERANCES,
-) -> list[tuple[str, float, float | None]]:
-    """The metrics that differ between the bag's and ``metrics.json``.
-
-    Parameters
-    ----------
-    ours : mapping
-        :func:`run_metrics`.
-    recorded : mapping or None
-        ``metrics.json`` (None: nothing to compare, empty list).
-    tolerances : mapping
-        Relative tolerance per key [-] (absolute 1e-12 on top); keys not listed are not compared.
-
-    Returns
-    -------
-    list of (key, ours, recorded)
-        One entry per metric outside its tolerance; ``recorded`` is None if metrics.json lacks
-        the key (or holds null, i.e. NaN, while ours is finite). Both NaN counts as equal.
-    """
-    if recorded is None:
-        return []
-    diffs = []
-    for key, rtol in tolerances.items():
-        a = ours.get(key)
-        b = recorded.get(key)
-        a = float('nan') if a is None else float(a)
-        if b is None:
-            if not math.isnan(a):
-                diffs.append((key, a, None))
-            continue
-        b = float(b)
-        if math.isnan(a) and math.isnan(b):
-            continue
-        if math.isnan(a) or math.isnan(b) or abs(a - b) > 1e-12 + rtol * abs(b):
-            diffs.append((key, a, b))
-    return diffs
 
 
 def stderr_progress(stream: TextIO | None = None) -> Callable[[str], None]:

@@ -19,12 +19,12 @@ import yaml
 from matplotlib.image import imread
 
 from mmr_bringup.cli import main as mmr_main
+from mmr_bringup.cli import write_metrics
 from mmr_bringup.graph import scenario_path, write_effective_scenario
 from mmr_bringup.recorder import BagRecorder
 from mmr_bringup.report import build_report
 from mmr_bringup.report_data import (
     ReportError,
-    compare_metrics,
     find_bag,
     quat_to_matrix,
     read_run,
@@ -119,9 +119,15 @@ def _truth(seed: int, law: str):
 
 
 def make_run(
-    root: Path, name: str, law: str = 'vdc', seed: int = 0, object_state: bool = True
+    root: Path,
+    name: str,
+    law: str = 'vdc',
+    seed: int = 0,
+    object_state: bool = True,
+    samples: int = T,
 ) -> tuple[Path, dict]:
-    """A run folder (scenario.yaml + bag) of known signals; returns it and the truth."""
+    """A run folder (scenario.yaml + bag) of known signals, the first ``samples`` of them;
+    returns it and the truth."""
     run = root / name
     run.mkdir()
     scenario = _scenario(run, law)
@@ -141,7 +147,7 @@ def make_run(
     paired = np.ones(T, dtype=bool)
     tr['theta'] = {}
     tr['effort'] = {}
-    for k in range(T):
+    for k in range(samples):
         ns = T0_NS + round(k * DT * 1e9)
         R_des = pin.rpy.rpyToMatrix(0.0, 0.0, tr['yaw'][k])
         # R_act = exp(-a axis) R_des: the angle of R_des R_act^T is a (metrics.rotation_angle).
@@ -362,17 +368,78 @@ def test_series_theta_signals_efforts(runs):
     assert ct.robot['mmr1'].theta.size == 0 and ct.robot['mmr1'].theta_names == []
 
 
-def test_compare_with_metrics_json(runs):
-    _, (run, tr), _ = runs
-    m = run_metrics(read_run(run))
-    recorded = {k: v for k, v in expected_metrics(tr).items()}
-    assert compare_metrics(m, recorded) == []
-    recorded['position_rms_m'] *= 1.01
-    recorded['deadline_misses'] += 1
-    recorded['real_time_factor'] = None  # NaN in metrics.json
-    diffs = {d[0]: d for d in compare_metrics(m, recorded)}
-    assert set(diffs) == {'position_rms_m', 'deadline_misses', 'real_time_factor'}
-    assert diffs['real_time_factor'][2] is None
+def _json(x):
+    """x as metrics.json holds it: NaN as null, tuples as lists."""
+    return json.loads(json.dumps(x).replace('NaN', 'null'))
+
+
+def test_metrics_json_equals_the_report_metrics_exactly(tmp_path):
+    """mmr run's metrics.json and mmr report's metrics: the same function on the same bag."""
+    run, tr = make_run(tmp_path, 'vdc', 'vdc', seed=3)
+    codes = {'sim': 0, 'coordinator': 0}
+    write_metrics(run, run / 'bag', {'scenario': 'ch4_sim', 'exit_codes': codes})
+    written = json.loads((run / 'metrics.json').read_text())
+    assert written['complete'] is True and written['failure'] is None
+    assert written['exit_codes'] == codes
+    res = build_report([run], tmp_path / 'out')
+    (report,) = res.metrics
+    for key, value in report.items():
+        assert written[key] == _json(value), key  # exactly: no tolerance
+    # The figures are those of the known signals, not just equal to each other.
+    want = expected_metrics(tr)
+    np.testing.assert_allclose(written['position_rms_m'], want['position_rms_m'], rtol=1e-6)
+    assert written['deadline_misses'] == want['deadline_misses']
+    assert written['deadline_misses_controllers'] == {'mmr1': 4, 'mmr2': 5}
+    assert written['missed_commands_sim'] == 1 + 2
+    # 400 references, 400 - 24 states (every 17th lost), 376 paired, stamps from T0_NS.
+    assert written['messages'] == {
+        'object_reference': T,
+        'object_state': T - len(range(5, T, 17)),
+        'matched': T - len(range(5, T, 17)),
+        'first_s': T0_NS * 1e-9,
+        'last_s': (T0_NS + round((T - 1) * DT * 1e9)) * 1e-9,
+    }
+    md = res.markdown.read_text()
+    assert f'| position RMS [mm] | {written["position_rms_m"] * 1000:.4g} |' in md
+    assert 'Against metrics.json' not in md and 'tolerance' not in md
+
+
+def test_run_shorter_than_the_settling_time_gives_null_metrics(tmp_path):
+    run, _ = make_run(tmp_path, 'short', 'vdc', seed=4, samples=150)  # 1.49 s < 2 s
+    m = write_metrics(run, run / 'bag', {})
+    written = json.loads((run / 'metrics.json').read_text())
+    assert written == m
+    for key in ('position_rms_m', 'position_max_m', 'orientation_rms_rad'):
+        assert written[key] is None, key
+    assert written['internal_force_rms_n'] is None and written['control_chatter_nm'] is None
+    assert written['samples'] == 0
+    assert written['complete'] is True  # short, not failed: what it has is still there
+    np.testing.assert_allclose(written['duration_s'], 1.49, atol=1e-9)
+    # deadline misses of the last controller_state (k = 149) and the sim's last status (k = 140)
+    assert written['deadline_misses'] == 4 * 149 // (T - 1) + 5 * 149 // (T - 1)
+    res = build_report([run], tmp_path / 'out')
+    assert _json(res.metrics[0]) == {k: v for k, v in written.items() if k in res.metrics[0]}
+    assert '| position RMS [mm] | n/a |' in res.markdown.read_text()
+
+
+def test_failed_run_metrics_say_why(tmp_path):
+    run, _ = make_run(tmp_path, 'nostate', object_state=False)  # the sim never sent a state
+    write_metrics(run, run / 'bag', {'exit_codes': {'sim': 1}}, 'sim exited with code 1: boom')
+    written = json.loads((run / 'metrics.json').read_text())
+    assert written['complete'] is False
+    assert written['failure'] == 'sim exited with code 1: boom'
+    assert written['position_rms_m'] is None and written['messages']['matched'] == 0
+    assert written['deadline_misses'] == 4 + 5 + 1 + 2  # still from the statuses in the bag
+    # No failure reported by the run, but nothing to compute the metrics from: it says so.
+    write_metrics(run, run / 'bag', {})
+    written = json.loads((run / 'metrics.json').read_text())
+    assert written['complete'] is False and 'no /object/reference' in written['failure']
+    # No bag at all (the recorder never started): every metric null, the reason kept.
+    (tmp_path / 'nobag').mkdir()
+    write_metrics(tmp_path / 'nobag', tmp_path / 'nobag' / 'bag', {}, 'the graph did not come up')
+    written = json.loads((tmp_path / 'nobag' / 'metrics.json').read_text())
+    assert written['failure'] == 'the graph did not come up' and written['complete'] is False
+    assert written['position_rms_m'] is None and written['real_time_factor'] is None
 
 
 def _check_png(path: Path) -> None:
@@ -390,11 +457,7 @@ def _table_columns(md: str) -> list[int]:
 
 def test_report_single_vdc_run(runs, capsys):
     root, (run, tr), _ = runs
-    (run / 'metrics.json').write_text(json.dumps(expected_metrics(tr)))
-    try:
-        res = build_report([run], root / 'out_vdc')
-    finally:
-        (run / 'metrics.json').unlink()
+    res = build_report([run], root / 'out_vdc')
     files = {f.file for f in res.figures}
     assert {
         'trajectory_xy.png',
@@ -413,18 +476,13 @@ def test_report_single_vdc_run(runs, capsys):
     for f in files:
         assert f'`{f}`' in md
     assert set(_table_columns(md)) == {2}  # metric + one run
-    assert 'every metric agrees' in md
     err = capsys.readouterr().err
     assert err.count('report: figure') == len(files) and 'report: reading' in err
 
 
 def test_report_vdc_vs_computed_torque(runs):
     root, (vdc, tr_v), (ct, tr_c) = runs
-    (ct / 'metrics.json').write_text(json.dumps(dict(expected_metrics(tr_c), deadline_misses=99)))
-    try:
-        res = build_report([vdc, ct], root / 'out_cmp')
-    finally:
-        (ct / 'metrics.json').unlink()
+    res = build_report([vdc, ct], root / 'out_cmp')
     files = [f.file for f in res.figures]
     assert not any(f.startswith('parameters_ch4_sim_computed_torque') for f in files)  # no θ̂
     assert 'signals_ch4_sim_computed_torque_mmr1.png' in files
@@ -436,7 +494,7 @@ def test_report_vdc_vs_computed_torque(runs):
     md = res.markdown.read_text()
     assert set(_table_columns(md)) == {3}  # metric + two runs
     assert '| law | vdc | computed_torque |' in md
-    assert '**differs**' in md and '`deadline_misses`: bag 12, metrics.json 99' in md
+    assert '| deadline misses | 12 | 12 |' in md
     # The table's position RMS is the one computed from the known signals.
     rms = [expected_metrics(t)['position_rms_m'] * 1000 for t in (tr_v, tr_c)]
     assert f'| position RMS [mm] | {rms[0]:.4g} | {rms[1]:.4g} |' in md
