@@ -1,6 +1,6 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """``mmr run ch4_sim --duration 3 --report`` end to end: the report written next to the run, its
-metrics against the raw bag read here independently and against metrics.json.
+metrics against the raw bag read here independently, and metrics.json equal to them exactly.
 
 One real run per module (~20 s wall on the 2-core dev machine).
 """
@@ -124,20 +124,12 @@ def test_report_metrics_equal_independent_bag_metrics(run):
     np.testing.assert_allclose(
         m['internal_force_rms_n'], math.sqrt(np.mean(np.sum(forces**2, axis=1))), rtol=1e-9
     )
-    # metrics.json (the run's live monitor) listens best-effort too and may lose a few object
-    # states: close to the bag's, and report.md names every metric that is not equal.
+    # metrics.json is the same function on the same bag: equal, key by key, no tolerance.
     recorded = json.loads((out / 'metrics.json').read_text())
+    assert recorded['complete'] is True and recorded['failure'] is None
+    shown = json.loads(json.dumps(m).replace('NaN', 'null'))
+    for key, value in shown.items():
+        assert recorded[key] == value, key
     md = (out / 'report' / 'report.md').read_text()
-    for key in (
-        'position_rms_m',
-        'position_max_m',
-        'orientation_rms_rad',
-        'internal_force_rms_n',
-        'grasp_error_max_m',
-    ):
-        np.testing.assert_allclose(m[key], recorded[key], rtol=0.05, err_msg=key)
-        equal = math.isclose(m[key], recorded[key], rel_tol=1e-6, abs_tol=1e-12)
-        assert equal == (f'`{key}`: bag' not in md), key
-    if recorded['messages']['matched'] != len(stamps):
-        assert f'paired reference/state samples: bag {len(stamps)}' in md
-    np.testing.assert_allclose(m['real_time_factor'], recorded['real_time_factor'], rtol=0.2)
+    assert 'Against metrics.json' not in md
+    assert f'| position RMS [mm] | {recorded["position_rms_m"] * 1000:.4g} |' in md
