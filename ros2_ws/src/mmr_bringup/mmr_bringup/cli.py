@@ -396,7 +396,8 @@ def write_metrics(
             failure = (
                 f'no metrics: no /object/reference and /object/state with matching stamps in {bag}'
             )
-    except (ReportError, RecorderError) as exc:
+    except (ReportError, RecorderError, OSError, ValueError) as exc:
+        # A bag the metrics cannot be read from: the run's metrics.json still says why.
         metrics = {key: None for key in METRIC_KEYS}
         failure = failure or f'no metrics: {exc}'
     metrics.update(run)
