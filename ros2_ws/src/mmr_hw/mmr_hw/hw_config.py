@@ -9,16 +9,17 @@ Sources, per value (docs/hw.md §Configuration):
    ``<name>`` as the default of every robot; which win over
 3. the declared **defaults** of :data:`ROBOT_PARAMS` / :data:`NODE_PARAMS`.
 
-The **scenario** (``scenario_file``) owns what the controllers also read: the robots and their
-count, the joint names, the wheel radius and separation (its parameter set in mmr_description)
-and the control period (the bus-cycle rate ``control_rate`` = 1 / control_period). Those are not
-overridden: an explicit or config value that differs is refused (``ConfigError`` naming the
-parameter), since a hw node on another geometry or rate than the controllers' model would fail
-silently. The scenario also gives the default ``initial_pose`` of each platform: where the
-simulation starts it (the grasp solved at the trajectory start), i.e. where the lab places it.
+The **run** (its bringup, through explicit parameters) owns what the controllers also read:
+``robots`` (the robots of the run, in order), ``params`` (the mmr_description parameter set,
+which gives the joint names, the wheel radius and separation: :func:`description_facts`),
+``control_rate`` (the bus-cycle rate = 1 / the control period) and ``grasps`` (^oT_ic of each
+robot, for the object state). Those are not overridden: a config-file or per-robot value that
+differs from them is refused (``ConfigError`` naming the parameter), since a hw node on another
+geometry or rate than the controllers' model would fail silently. ``<robot>.initial_pose`` (where
+the lab places each platform) is a plain per-robot parameter; the run computes it.
 
-Without a scenario the node runs the robots listed in the config file, or the single robot
-``robot_name`` (the original behaviour, everything from explicit parameters).
+Without ``robots`` the node runs the robots listed in the config file, or the single robot
+``robot_name`` (everything from explicit parameters).
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ __all__ = [
     'HwConfig',
     'RobotConfig',
     'load_config_file',
+    'description_facts',
     'resolve',
-    'scenario_facts',
 ]
 
 # name, type, default (None: must come from a source), description
@@ -64,8 +65,8 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
     ('board_watchdog', 'float', 0.25, "base board's own watchdog [s]"),
     ('board_kp', 'float', 0.05, 'board PI proportional gain [duty/(rad/s)]'),
     ('board_ki', 'float', 0.5, 'board PI integral gain [duty/rad]'),
-    ('wheel_radius', 'float', None, 'driven wheel radius [m] (scenario: mmr_description)'),
-    ('wheel_separation', 'float', None, 'driven wheel distance [m] (scenario: mmr_description)'),
+    ('wheel_radius', 'float', None, 'driven wheel radius [m] (from params: mmr_description)'),
+    ('wheel_separation', 'float', None, 'driven wheel distance [m] (from params)'),
     ('encoder_counts_per_rev', 'int', 400, 'encoder counts per motor revolution (E4P-100)'),
     ('gear_ratio', 'float', 30.0, 'motor revolutions per wheel revolution [-]'),
     ('wheel_directions', 'list[int]', [1, 1], 'right, left: +1 when + counts = wheel forward'),
@@ -80,9 +81,11 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
 )
 
 NODE_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
-    ('scenario_file', 'str', '', 'scenario YAML: robots, parameter set, control period'),
+    ('robots', 'list[str]', None, 'the robots of the run, in order (e.g. [mmr1, mmr2])'),
+    ('params', 'str', None, 'mmr_description parameter set (thesis_sim | mob_ets): geometry'),
+    ('grasps', 'list[float]', None, 'per robot x y z [m] roll pitch yaw [rad] of ^oT_ic (6 each)'),
     ('config_file', 'str', '', 'hardware YAML: ports, ids, addresses per robot (docs/hw.md)'),
-    ('robot_name', 'str', 'mmr1', 'the one robot without scenario_file or config robots'),
+    ('robot_name', 'str', 'mmr1', 'the one robot without robots or config robots'),
     ('control_rate', 'float', 200.0, 'Dynamixel bus cycle and joint_states rate [Hz]'),
     ('diagnostics_rate', 'float', 1.0, '/diagnostics rate [Hz]'),
     ('object_state', 'bool', True, 'publish /object/state from the forward kinematics'),
@@ -90,8 +93,8 @@ NODE_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
 
 _ROBOT = {n: (t, d) for n, t, d, _ in ROBOT_PARAMS}
 _NODE = {n: (t, d) for n, t, d, _ in NODE_PARAMS}
-#: Values the scenario owns (refused when given otherwise, see the module docstring).
-SCENARIO_OWNED = ('joint_names', 'wheel_radius', 'wheel_separation', 'control_rate')
+#: Robot values the parameter set owns (refused when given otherwise, module docstring).
+PARAMS_OWNED = ('joint_names', 'wheel_radius', 'wheel_separation')
 _FILE_NODE_KEYS = ('control_rate', 'diagnostics_rate', 'object_state')
 
 
@@ -108,15 +111,14 @@ class RobotConfig:
 
 @dataclass(frozen=True)
 class HwConfig:
-    """The whole node: its robots (scenario order) and the node-wide values."""
+    """The whole node: its robots (the run's order) and the node-wide values."""
 
     robots: tuple[RobotConfig, ...]
     control_rate: float
     diagnostics_rate: float
     object_state: bool
-    params: str | None  # mmr_description parameter set (None without a scenario)
+    params: str | None  # mmr_description parameter set (None: geometry given explicitly)
     grasps: tuple[tuple[float, ...], ...] | None  # ^oT_ic x y z roll pitch yaw per robot
-    scenario: str | None
     sources: Mapping[str, str]  # '<robot>.<name>' or '<name>' -> where the value came from
 
 
@@ -189,54 +191,30 @@ def load_config_file(path: str | Path) -> dict[str, Any]:
     return dict(data)
 
 
-def scenario_facts(scenario) -> dict[str, Any]:
-    """What the hw node takes from a scenario (``mmr_control.scenario.Scenario``).
+def description_facts(params: str) -> dict[str, Any]:
+    """What the parameter set ``params`` fixes for the hw node (mmr_description).
 
-    Returns ``robots`` (names), ``params``, ``grasps``, ``control_rate`` [Hz],
-    ``wheel_radius`` and ``wheel_separation`` [m] (mmr_description), ``joint_names`` and
-    ``initial_pose`` per robot ([x, y, yaw], the simulation's start placement).
+    Returns ``wheel_radius`` and ``wheel_separation`` [m] and ``joint_names`` (topic order).
+    ConfigError naming ``params`` when it is no known parameter set.
     """
-    from mmr_description import ACTUATED_JOINTS, parameters
+    from mmr_description import ACTUATED_JOINTS, PARAMETER_SETS, parameters
 
-    wheel = parameters(scenario.params)['wheel']
+    if params not in PARAMETER_SETS:
+        raise ConfigError(
+            f'parameter params={params!r} (parameter): unknown parameter set; known: '
+            f'{", ".join(PARAMETER_SETS)}'
+        )
+    wheel = parameters(params)['wheel']
     return {
-        'robots': list(scenario.robot_names),
-        'params': scenario.params,
-        'grasps': [tuple(float(v) for v in r.grasp) for r in scenario.robots],
-        'control_rate': 1.0 / scenario.control_period,
         'wheel_radius': float(wheel['radius']),
         'wheel_separation': 2.0 * float(wheel['half_track']),
         'joint_names': list(ACTUATED_JOINTS),
-        'initial_pose': _start_poses(scenario),
     }
-
-
-def _start_poses(scenario) -> list[list[float]]:
-    """Platform poses [x, y, yaw] at the start: the grasp solved as the sim does."""
-    import numpy as np
-    import pinocchio as pin
-
-    from mmr_control.model import MMRModel
-
-    model = MMRModel.from_parameter_set(scenario.params)
-    world = scenario.world_dict()
-    x, y, z, roll, pitch, yaw = world['object']['pose']
-    oMo = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
-    poses = []
-    for r in world['robots']:
-        g = r['grasp']
-        oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3]))
-        base, _ = model.solve_grasp_configuration(
-            oMo * oMg, np.array(r['q_arm_guess']), heading=r['heading']
-        )
-        poses.append([float(v) for v in base])
-    return poses
 
 
 def resolve(
     explicit: Mapping[str, Any],
     config: Mapping[str, Any] | None = None,
-    facts: Mapping[str, Any] | None = None,
     config_name: str = 'config_file',
 ) -> HwConfig:
     """Resolve every value from its sources and validate it (module docstring).
@@ -245,10 +223,11 @@ def resolve(
     ----------
     explicit : mapping
         ROS parameters that were set (``<name>`` or ``<robot>.<name>``); unset ones absent.
+        The run's values are among them: ``robots``, ``params``, ``control_rate``, ``grasps``
+        and ``<robot>.initial_pose``. With ``robots``, ``params`` and ``control_rate`` are
+        required (the run always knows them; a default could differ from the controllers').
     config : mapping, optional
         :func:`load_config_file` output.
-    facts : mapping, optional
-        :func:`scenario_facts` output.
     config_name : str
         The config file's name for messages.
 
@@ -260,18 +239,29 @@ def resolve(
     config = dict(config or {})
     cfg_robots = dict(config.get('robots') or {})
     sources: dict[str, str] = {}
-    if facts is not None:
-        names = list(facts['robots'])
+    run = 'robots' in explicit
+    if run:
+        names = _coerce('robots', 'list[str]', explicit['robots'], 'parameter')
+        if not names or len(set(names)) != len(names) or not all(names):
+            raise ConfigError(
+                f'parameter robots={names!r} (parameter): need one or more distinct names'
+            )
         if 'robot_name' in explicit:
             raise ConfigError(
-                f'parameter robot_name={explicit["robot_name"]!r}: the robots come from '
-                f'scenario_file ({", ".join(names)}); do not set robot_name with it'
+                f'parameter robot_name={explicit["robot_name"]!r}: the robots come from the '
+                f'parameter robots ({", ".join(names)}); do not set robot_name with it'
             )
+        for name, why in (
+            ('params', 'the mmr_description parameter set of the run'),
+            ('control_rate', '1 / the control period of the run [Hz]'),
+        ):
+            if name not in explicit:
+                raise ConfigError(f'parameter {name}: required with robots ({why})')
     elif cfg_robots:
         names = [str(n) for n in cfg_robots]
     else:
         names = [_coerce('robot_name', 'str', explicit.get('robot_name', 'mmr1'), 'parameter')]
-    legacy = facts is None and not cfg_robots
+    legacy = not run and not cfg_robots
     for key in explicit:
         head, _, tail = key.partition('.')
         if tail and (head not in names or tail not in _ROBOT):
@@ -279,6 +269,21 @@ def resolve(
                 f'parameter {key}: no robot {head!r} ({", ".join(names)}) or no parameter '
                 f'{tail!r} of a robot'
             )
+    params = None
+    facts: dict[str, Any] = {}
+    if 'params' in explicit:
+        params = _coerce('params', 'str', explicit['params'], 'parameter')
+        facts = description_facts(params)
+    grasps = None
+    if 'grasps' in explicit:
+        flat = _coerce('grasps', 'list[float]', explicit['grasps'], 'parameter')
+        if len(flat) != 6 * len(names):
+            raise ConfigError(
+                f'parameter grasps=<{len(flat)} numbers> (parameter): need 6 per robot '
+                f'(x y z roll pitch yaw of ^oT_ic) for {len(names)} robot(s) '
+                f'({", ".join(names)}): {6 * len(names)}'
+            )
+        grasps = tuple(tuple(flat[6 * k : 6 * k + 6]) for k in range(len(names)))
 
     def node_value(name: str) -> Any:
         kind, default = _NODE[name]
@@ -292,15 +297,13 @@ def resolve(
         return default
 
     control_rate = node_value('control_rate')
-    if facts is not None:
-        own = facts['control_rate']
-        if sources['control_rate'] != 'default' and not _same(control_rate, own):
+    if run and 'control_rate' in config:
+        other = _coerce('control_rate', 'float', config['control_rate'], config_name)
+        if not _same(other, control_rate):
             raise ConfigError(
-                f'parameter control_rate={control_rate!r} ({sources["control_rate"]}) conflicts '
-                f'with the scenario control period ({own:g} Hz); drop it'
+                f'parameter control_rate={config["control_rate"]!r} ({config_name}) conflicts '
+                f"with the run's control_rate {control_rate:g} Hz (parameter); drop it"
             )
-        control_rate = own
-        sources['control_rate'] = 'scenario'
     diagnostics_rate = node_value('diagnostics_rate')
     object_state = node_value('object_state')
     for name, v in (('control_rate', control_rate), ('diagnostics_rate', diagnostics_rate)):
@@ -308,7 +311,7 @@ def resolve(
             raise ConfigError(f'parameter {name}={v!r} ({sources[name]}): must be > 0')
 
     robots = []
-    for k, rn in enumerate(names):
+    for rn in names:
         vals = {}
         per = cfg_robots.get(rn) or {}
         for name, (kind, default) in _ROBOT.items():
@@ -326,18 +329,15 @@ def resolve(
             else:
                 vals[name] = default
                 sources[label] = 'default'
-            if facts is not None and name in ('joint_names', 'wheel_radius', 'wheel_separation'):
+            if name in facts:
                 own = facts[name]
                 if sources[label] != 'default' and not _same(vals[name], own):
                     raise ConfigError(
-                        f'parameter {label}={vals[name]!r} ({sources[label]}) conflicts with the '
-                        f'scenario (parameter set {facts["params"]}: {own!r}); drop it'
+                        f'parameter {label}={vals[name]!r} ({sources[label]}) conflicts with '
+                        f'params {params} (mmr_description: {own!r}); drop it'
                     )
                 vals[name] = own
-                sources[label] = 'scenario'
-            if facts is not None and name == 'initial_pose' and sources[label] == 'default':
-                vals[name] = list(facts['initial_pose'][k])
-                sources[label] = 'scenario'
+                sources[label] = 'params'
         _validate_robot(vals, lambda n, rn=rn: n if legacy else f'{rn}.{n}', sources, control_rate)
         robots.append(RobotConfig(rn, vals))
     _validate_team(robots, legacy)
@@ -346,9 +346,8 @@ def resolve(
         control_rate=float(control_rate),
         diagnostics_rate=float(diagnostics_rate),
         object_state=bool(object_state),
-        params=None if facts is None else facts['params'],
-        grasps=None if facts is None else tuple(tuple(g) for g in facts['grasps']),
-        scenario=None if facts is None else ', '.join(names),
+        params=params,
+        grasps=grasps,
         sources=sources,
     )
 
@@ -368,7 +367,7 @@ def _validate_robot(p: dict, label, sources: dict, control_rate: float) -> None:
             raise ConfigError(f'parameter {lab}={p[name]!r} ({sources.get(lab, "?")}): {why}')
 
     for name in ('wheel_radius', 'wheel_separation'):
-        need(p[name] is not None, name, 'required: give it, or a scenario_file (mmr_description)')
+        need(p[name] is not None, name, 'required: give it, or params (mmr_description)')
     m = len(p['servo_ids'])
     need(len(p['joint_names']) == 2 + m, 'joint_names', 'need 2 wheel joints, then one per servo')
     for name in ('servo_directions', 'joint_offsets', 'arm_torque_limits'):
