@@ -1,0 +1,298 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The pure hardware core (mmr_hw.hw_core) against the emulated MX-64T buses and base boards on
+pseudo-terminals, without rclpy: start-up writes, read/write, the watchdog driven by explicit
+time, odometry against the emulator's wheel angles, the team fault and the shutdown order."""
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mmr_hw import dxl_protocol as dp
+from mmr_hw import mx64
+from mmr_hw.emulators.base_board import GEAR, BaseRadio
+from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.pty_device import PtyDevice
+from mmr_hw.hw_config import resolve
+from mmr_hw.hw_core import HardwareCore
+
+ADDRS = {'mmr1': 0x0013A20040000001, 'mmr2': 0x0013A20040000002}
+IDS = [1, 2, 3, 4]
+DIRS = [1, -1, 1, 1]
+JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
+TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]  # [N.m]
+RATE = 100.0  # [Hz] control rate of these tests
+POSE0 = [1.0, 2.0, 0.5]  # [m, m, rad] initial_pose of mmr1
+
+
+class Rig:
+    """Emulated devices of ``names`` (one host radio for every board, a bus per robot) and a
+    core over them, configured and activated."""
+
+    def __init__(self, names: list[str], **params) -> None:
+        self.radio = BaseRadio([ADDRS[n] for n in names], escaped=True)
+        self.buses = {n: MX64Bus(IDS) for n in names}
+        self.base_dev = PtyDevice(self.radio).start()
+        self.dxl_devs = {n: PtyDevice(b).start() for n, b in self.buses.items()}
+        explicit = {
+            'robots': names,
+            'params': 'mob_ets',
+            'control_rate': RATE,
+            'base_port': self.base_dev.port,
+            'xbee_api_mode': 2,
+            'servo_ids': IDS,
+            'servo_directions': DIRS,
+            'board_watchdog': 0.3,
+            'mmr1.initial_pose': POSE0,
+            **params,
+        }
+        for n in names:
+            explicit[f'{n}.dynamixel_port'] = self.dxl_devs[n].port
+            explicit[f'{n}.base_address'] = f'{ADDRS[n]:#x}'
+        self.cfg = resolve(explicit)
+        self.log: list[tuple[str, str]] = []
+        self.core = HardwareCore(self.cfg, log=lambda level, msg: self.log.append((level, msg)))
+        now = time.monotonic()
+        self.core.configure(now)
+        self.core.activate(now)
+
+    def board(self, name: str):
+        return self.radio.boards[ADDRS[name]]
+
+    def cycles(self, seconds: float, effort=None) -> list:
+        """Write/read at RATE for ``seconds`` (wall time: the emulators run in real time),
+        commanding ``effort`` to every robot each cycle when given."""
+        states = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            now = time.monotonic()
+            if effort is not None:
+                for i in range(len(self.core.robot_names)):
+                    assert self.core.set_command(i, JOINTS, effort, now)
+            self.core.write(now)
+            states.append(self.core.read(time.monotonic()))
+            time.sleep(1.0 / RATE)
+        return states
+
+    def close(self) -> None:
+        self.core.deactivate()
+        self.core.close()
+        self.base_dev.close()
+        for d in self.dxl_devs.values():
+            d.close()
+
+
+@pytest.fixture
+def one():
+    rig = Rig(['mmr1'])
+    yield rig
+    rig.close()
+
+
+@pytest.fixture
+def two():
+    rig = Rig(['mmr1', 'mmr2'], max_comm_errors=40)
+    yield rig
+    rig.close()
+
+
+def wait_until(pred, timeout: float = 2.0) -> bool:
+    """Poll ``pred`` (the emulator threads apply what the core sent a little later)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(0.005)
+    return pred()
+
+
+def test_core_and_diagnostics_import_no_rclpy():
+    code = (
+        'import sys, mmr_hw.hw_core, mmr_hw.diagnostics, mmr_hw.hw_config; '
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rcl_interfaces')); "
+        'assert not bad, bad'
+    )
+    subprocess.run([sys.executable, '-c', code], check=True)
+
+
+def test_activate_enables_torque_mode_and_configures_the_board(one):
+    for s in one.buses['mmr1'].servos.values():  # docs/hw.md §Safety, start-up
+        assert s.table[70] == 1 and s.table[24] == 1 and s.word(71) == 0
+    assert wait_until(lambda: one.board('mmr1').watchdog_ms == 300)  # board_watchdog 0.3 s
+
+
+def test_read_write_follow_the_emulated_motion(one):
+    states = one.cycles(1.0, TAU)
+    s = states[-1].robots[0]
+    assert s.fresh and s.name == 'mmr1' and list(s.joint_names) == JOINTS
+    assert s.q.shape == s.qd.shape == s.effort.shape == (6,)
+    # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi); the bus has
+    # moved on since the read by at most one cycle.
+    expect = np.array(DIRS) * (one.buses['mmr1'].positions() - math.pi)
+    np.testing.assert_allclose(s.q[2:], expect, atol=0.05)
+    assert s.q[2] > 0.05 and s.q[3] > 0.05 and s.qd[2] > 0.0
+    # Measured effort k_t * Current(68) ~ the command (Goal Torque quantised to 6.6 mN.m); the
+    # wheel effort is the commanded torque, clamped to wheel_torque_limit (2 N.m: unchanged).
+    np.testing.assert_allclose(s.effort[2:4], TAU[2:4], atol=0.01)
+    np.testing.assert_array_equal(s.effort[:2], TAU[:2])
+    # Wheels: enabled setpoints went to the board and it turns forward.
+    board = one.board('mmr1')
+    assert board.enabled and board.right.speed_sp > 0.0 and board.left.speed_sp > 0.0
+    assert sum(len(st.robots[0].odometry) for st in states) >= 10  # 20 Hz telemetry, 1 s
+    assert not s.stopped and s.fault == '' and states[-1].object is None  # no grasps given
+
+
+def test_clamps_on_the_wire(one):
+    lim = one.cfg.robots[0]['arm_torque_limits'][0]
+    one.cycles(0.1, [5.0, -5.0, 9.0, 0.0, 0.0, 0.0])
+    s = one.core.read(time.monotonic()).robots[0]
+    # Goal Torque of servo 1 = the clamp (5 N.m / 1.4634 N.m/A / 4.5 mA = 759 units, mx64).
+    goal = mx64.torque_to_goal(lim, 1, one.cfg.robots[0]['servo_torque_per_amp'])
+    assert one.buses['mmr1'].servos[1].word(71) == goal
+    np.testing.assert_array_equal(s.effort[:2], [2.0, -2.0])  # wheel_torque_limit default 2
+    assert one.core.status(time.monotonic()).robots[0].clamped_commands >= 1
+
+
+def test_watchdog_with_explicit_time(one):
+    core, bus, board = one.core, one.buses['mmr1'], one.board('mmr1')
+    t0 = time.monotonic()
+    assert core.set_command(0, JOINTS, TAU, t0)
+    timeout = one.cfg.robots[0]['watchdog_timeout']  # 0.1 s default
+    core.write(t0 + timeout - 1e-6)  # just within the timeout: still fresh
+    st = core.read(t0 + timeout - 1e-6).robots[0]
+    assert not st.stopped and bus.servos[1].word(71) & mx64.MAGNITUDE_MAX > 0
+    core.write(t0 + timeout + 0.01)  # older than the timeout: zero torque, one trip
+    st = core.read(t0 + timeout + 0.01).robots[0]
+    assert st.stopped and core.status(t0).robots[0].watchdog_trips == 1
+    assert all(bus.servos[i].word(71) & mx64.MAGNITUDE_MAX == 0 for i in IDS)
+    np.testing.assert_array_equal(st.effort[:2], [0.0, 0.0])
+    assert ('warn', 'mmr1 watchdog: no fresh effort command, torques zeroed') in one.log
+    core.write(t0 + 1.0)  # a wheel period later: wheels disabled
+    assert wait_until(lambda: board.commands and board.commands[-1].enable is False)
+    assert board.right.speed_sp == 0.0
+    core.write(t0 + 1.1)  # staying stopped is no new trip
+    assert core.status(t0).robots[0].watchdog_trips == 1
+    # A fresh command resumes, through write's efforts argument too.
+    core.write(t0 + 2.0, efforts=[TAU])
+    core.read(t0 + 2.0)
+    assert bus.servos[1].word(71) & mx64.MAGNITUDE_MAX > 0
+    assert wait_until(lambda: board.commands[-1].enable is True)
+
+
+def test_rejected_commands_change_nothing(one):
+    core, now = one.core, time.monotonic()
+    assert not core.set_command(0, JOINTS[:5], TAU[:5], now)
+    assert not core.set_command(0, JOINTS, [math.nan] + TAU[1:], now)
+    assert not core.set_command(0, ['x'] + JOINTS[1:], TAU, now)
+    core.write(now)
+    assert core.read(now).robots[0].stopped  # still no accepted command
+    assert core.status(now).robots[0].rejected_commands == 3
+    # Any joint order is accepted and mapped by name.
+    assert core.set_command(0, JOINTS[::-1], TAU[::-1], now)
+    core.write(now)
+    assert core.read(now).robots[0].effort[0] == TAU[0]
+
+
+def test_odometry_against_the_emulated_wheels(one):
+    one.cycles(1.0, TAU)  # forward, both wheels the same torque
+    one.cycles(1.0)  # watchdog: wheels disabled, the motors brake to rest (0.08 s)
+    states = one.cycles(0.3)
+    s = states[-1].robots[0]
+    board = one.board('mmr1')
+    r, d = one.cfg.robots[0]['wheel_radius'], one.cfg.robots[0]['wheel_separation']
+    # Emulator truth: wheel angles theta_m / 30; encoder counts floor them (12 000 per wheel
+    # revolution: 400 counts/motor rev x 30), hence the tolerance of one count.
+    th_r, th_l = board.right.theta_m / GEAR, board.left.theta_m / GEAR
+    count = 2 * math.pi / 12000
+    np.testing.assert_allclose(s.q[:2], [th_r, th_l], atol=1.5 * count)
+    assert th_r > 1.0  # it did move (> 1 rad of wheel)
+    # Exact arc from POSE0 (one constant-curvature arc: the wheels ran the same profile).
+    ds, dyaw = r * (th_r + th_l) / 2, r * (th_r - th_l) / d
+    chord = ds * (math.sin(dyaw / 2) / (dyaw / 2) if abs(dyaw) > 1e-9 else 1.0)
+    mid = POSE0[2] + dyaw / 2
+    expect = [POSE0[0] + chord * math.cos(mid), POSE0[1] + chord * math.sin(mid), POSE0[2] + dyaw]
+    np.testing.assert_allclose(s.base_pose, expect, atol=r * 2 * count + 1e-4)
+    np.testing.assert_allclose(s.base_twist, [0.0, 0.0], atol=1e-3)  # at rest
+    # Each telemetry is one sample, the last one the robot's pose.
+    samples = [o for st in states for o in st.robots[0].odometry]
+    assert samples and np.allclose(samples[-1].pose, s.base_pose)
+
+
+def test_team_fault_stops_every_robot(two):
+    core = two.core
+    two.cycles(0.5, TAU)
+    two.buses['mmr2'].set_error(3, mx64.ERR_OVERLOAD)
+    states = two.cycles(0.3, TAU)
+    last = states[-1]
+    assert last.fault.startswith('ServoShutdown: servo 3 (joint_3): overload')
+    assert [r.fresh for r in last.robots] == [False, False] and last.object is None
+    assert last.robots[1].fault == last.fault
+    assert last.robots[0].fault == f'team stop: mmr2: {last.fault}'
+    for name, bus in two.buses.items():  # every servo of every robot torque off, mode off
+        for s in bus.servos.values():
+            assert s.table[24] == 0 and s.table[70] == 0 and s.word(71) == 0, name
+    for name in ('mmr1', 'mmr2'):
+        assert wait_until(lambda n=name: two.board(n).commands[-1].enable is False)
+    # Latched: nothing more is sent to the devices.
+    n_bus = len(two.buses['mmr1'].instructions)
+    n_board = len(two.board('mmr1').commands)
+    two.cycles(0.2, TAU)
+    time.sleep(0.05)
+    assert len(two.buses['mmr1'].instructions) == n_bus
+    assert len(two.board('mmr1').commands) == n_board
+    assert core.status(time.monotonic()).fault_robot == 'mmr2'
+
+
+def test_deactivate_order_wheels_then_servos(two):
+    two.cycles(0.3, TAU)
+    calls = []
+    for r in two.core.robots:  # spy on the device calls, keep them working
+        send, disable = r.base.send_wheels, r.arm.disable
+        r.base.send_wheels = lambda *a, n=r.name, f=send, **k: (
+            calls.append((n, 'wheels', k['enable'])),
+            f(*a, **k),
+        )[1]
+        r.arm.disable = lambda n=r.name, f=disable: (calls.append((n, 'arm')), f())[1]
+    marks = {n: len(b.instructions) for n, b in two.buses.items()}
+    assert two.core.deactivate() == []
+    assert calls == [
+        ('mmr1', 'wheels', False),
+        ('mmr1', 'arm'),
+        ('mmr2', 'wheels', False),
+        ('mmr2', 'arm'),
+    ]
+    for n, bus in two.buses.items():  # per servo: Goal Torque 0, mode 0, torque enable 0
+        writes = [
+            (i.dxl_id, i.params[0], bytes(i.params[1:]))
+            for i in bus.instructions[marks[n] :]
+            if i.inst == dp.WRITE
+        ]
+        expect = []
+        for sid in IDS:
+            expect += [(sid, 71, b'\x00\x00'), (sid, 70, b'\x00'), (sid, 24, b'\x00')]
+        assert writes == expect, n
+
+
+def test_object_state_from_robot_1(tmp_path):
+    # The grasps of two robots facing each other across a 0.6 m object; robot 1's forward
+    # kinematics is the object's state (mmr_hw.object_fk, tested against pinocchio there).
+    grasps = [0.0, -0.3, 0.0, 0.0, 0.0, math.pi / 2, 0.0, 0.3, 0.0, 0.0, 0.0, -math.pi / 2]
+    rig = Rig(['mmr1', 'mmr2'], grasps=grasps, max_comm_errors=40)
+    try:
+        from mmr_control.model import MMRModel
+        from mmr_hw.object_fk import ObjectFK
+
+        st = rig.cycles(0.2)[-1]
+        lead = st.robots[0]
+        assert lead.fresh and st.object is not None
+        ref = ObjectFK(MMRModel.from_parameter_set('mob_ets'), grasps[:6])
+        est = ref.estimate(lead.base_pose, lead.q, lead.qd)
+        np.testing.assert_allclose(st.object.position, est.position, atol=1e-12)
+        obj = rig.core.status(time.monotonic()).object
+        assert obj.source == 'mmr1' and obj.grasp == tuple(grasps[:6])
+        assert set(obj.disagreement) == {'mmr2'} and obj.disagreement['mmr2'] >= 0.0
+    finally:
+        rig.close()
