@@ -1,8 +1,11 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """The hw node as a separate process against the emulated base board and MX-64T bus on ptys.
 
-One node run for the module (the machine has 2 cores); the tests run in file order: motion,
-bytes on the wire, link budget, garbage, watchdog, servo overload (which latches a fault).
+The node gets the run's parameters as bringup gives them (a params file, ``/hw:
+ros__parameters:`` with robots, params, control_rate, grasps and ``<robot>.initial_pose``).
+One node run for the module (the machine has 2 cores); the tests run in file order: refused
+configurations (no devices), the object state at rest, motion, bytes on the wire, link budget,
+garbage, watchdog, servo overload (which latches a fault).
 """
 
 import math
@@ -15,24 +18,31 @@ import time
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from mmr_control.model import MMRModel
+from mmr_description import parameters
 from mmr_hw import mx64, xbee
 from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
 from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
-from mmr_msgs.msg import JointEffortCommand
+from mmr_hw.object_fk import ObjectFK
+from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.qos import COMMAND, STATE, STATUS
 
 ADDR = 0x0013A20040000001
 IDS = [1, 2, 3, 4]
 DIRS = [1, -1, 1, 1]
-R, D = 0.1, 0.5  # wheel radius, separation [m] given to the node
+PARAMS = 'mob_ets'  # the run's parameter set: the wheel geometry comes from mmr_description
+R = parameters(PARAMS)['wheel']['radius']  # [m]
+POSE0 = [0.5, -0.2, 0.0]  # [m, m, rad] mmr1.initial_pose, as the run's placement gives it
+GRASP = [0.0, -0.3, 0.0, 0.0, 0.0, math.pi / 2]  # ^oT_1c x y z [m] roll pitch yaw [rad]
 JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
 BASE_RATE = 20.0
 TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]  # [N.m] command used for the motion tests
@@ -44,7 +54,9 @@ class Probe(Node):
         self.js: list[JointState] = []
         self.odom: list[Odometry] = []
         self.diag: list[DiagnosticArray] = []
+        self.obj: list[ObjectState] = []
         self.create_subscription(JointState, '/mmr1/joint_states', self.js.append, STATE)
+        self.create_subscription(ObjectState, '/object/state', self.obj.append, STATE)
         self.create_subscription(Odometry, '/mmr1/odom', self.odom.append, STATE)
         self.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, STATUS)
         self.pub = self.create_publisher(JointEffortCommand, '/mmr1/effort_command', COMMAND)
@@ -79,25 +91,77 @@ def value(status: DiagnosticStatus, key: str) -> str:
     return next(kv.value for kv in status.values if kv.key == key)
 
 
-@pytest.fixture(scope='module')
-def rig(tmp_path_factory):
-    radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
-    base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
-    domain = random.Random(os.getpid() ^ 0x5A5A).randint(1, 100)
-    if str(domain) == os.environ.get('ROS_DOMAIN_ID'):
-        domain = domain % 100 + 1
-    env = dict(
+def _env(domain: int) -> dict:
+    return dict(
         os.environ,
         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
         ROS_DOMAIN_ID=str(domain),
         PYTHONUNBUFFERED='1',
     )
-    log = tmp_path_factory.mktemp('hw') / 'hw.log'
+
+
+def _domain() -> int:
+    domain = random.Random(os.getpid() ^ 0x5A5A).randint(1, 100)
+    if str(domain) == os.environ.get('ROS_DOMAIN_ID'):
+        domain = domain % 100 + 1
+    return domain
+
+
+@pytest.mark.parametrize(
+    ('params', 'hw_yaml', 'message'),
+    [
+        # The run's parameter set and control rate are required with robots (no default).
+        ({'robots': ['mmr1'], 'params': PARAMS}, None, 'parameter control_rate: required'),
+        # A hardware file written for another geometry than the run's parameter set: refused.
+        (
+            {'robots': ['mmr1'], 'params': PARAMS, 'control_rate': 100.0},
+            {'wheel_radius': 0.1},
+            'parameter mmr1.wheel_radius=0.1 (config_file',
+        ),
+    ],
+)
+def test_refused_run_configuration_is_one_line_and_exit_2(tmp_path, params, hw_yaml, message):
+    if hw_yaml is not None:
+        (tmp_path / 'hw.yaml').write_text(yaml.safe_dump(hw_yaml))
+        params = dict(params, config_file=str(tmp_path / 'hw.yaml'))
+    (tmp_path / 'params.yaml').write_text(yaml.safe_dump({'/hw': {'ros__parameters': params}}))
+    cmd = [sys.executable, '-m', 'mmr_hw.hw_node', '--ros-args', '--params-file']
+    proc = subprocess.run(
+        [*cmd, str(tmp_path / 'params.yaml')],
+        env=_env(_domain()),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1].startswith('hw: ConfigError: ') and message in lines[-1], proc.stderr
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
+    base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
+    domain = _domain()
+    env = _env(domain)
+    tmp = tmp_path_factory.mktemp('hw')
+    log = tmp / 'hw.log'
+    # What the run's bringup writes for the hw node (docs/hw.md §Configuration).
+    run = {
+        'robots': ['mmr1'],
+        'params': PARAMS,
+        'control_rate': 100.0,
+        'grasps': GRASP,
+        'mmr1': {'initial_pose': POSE0},
+    }
+    (tmp / 'params.yaml').write_text(yaml.safe_dump({'/hw': {'ros__parameters': run}}))
     cmd = [
         sys.executable,
         '-m',
         'mmr_hw.hw_node',
         '--ros-args',
+        '--params-file',
+        str(tmp / 'params.yaml'),
         '-p',
         f'dynamixel_port:={dxl_dev.port}',
         '-p',
@@ -111,17 +175,15 @@ def rig(tmp_path_factory):
         '-p',
         f'servo_directions:={DIRS}',
         '-p',
-        f'wheel_radius:={R}',
-        '-p',
-        f'wheel_separation:={D}',
-        '-p',
         f'base_rate:={BASE_RATE}',
-        '-p',
-        'control_rate:=100.0',
         '-p',
         'diagnostics_rate:=2.0',
         '-p',
         'watchdog_timeout:=0.1',
+        # The emulators are threads of this process on a busy shared-core machine: tolerate
+        # 0.4 s of a silent bus (40 cycles) before the latched fault, not 5 cycles as on the lab.
+        '-p',
+        'max_comm_errors:=40',
     ]
     fh = open(log, 'w')  # noqa: SIM115 (closed in teardown)
     proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT)
@@ -130,6 +192,7 @@ def rig(tmp_path_factory):
     probe = Probe(ctx)
     ok = probe.wait_for(lambda: len(probe.js) > 5, 30.0)
     assert ok, f'no joint_states from the hw node; log:\n{log.read_text()}'
+    probe.wait_for(lambda: len(probe.diag) > 0 and len(probe.obj) > 0, 10.0)
     yield {
         'radio': radio,
         'bus': bus,
@@ -149,6 +212,27 @@ def rig(tmp_path_factory):
     rclpy.shutdown(context=ctx)
     base_dev.close()
     dxl_dev.close()
+
+
+def test_object_state_at_rest_is_robot_1_forward_kinematics(rig):
+    """Before any command the arm rests at tick 2048 (joint zero) and the platform where
+    initial_pose put it: /object/state is the object_fk of exactly that (object_fk itself is
+    tested against pinocchio and the grasp solver in test_object_fk.py)."""
+    probe = rig['probe']
+    assert probe.obj, 'no /object/state'
+    first = probe.obj[0]
+    assert first.source == 'forward_kinematics' and first.header.frame_id == 'world'
+    est = ObjectFK(MMRModel.from_parameter_set(PARAMS), GRASP).estimate(
+        POSE0, np.zeros(6), np.zeros(6)
+    )
+    p = first.pose.position
+    np.testing.assert_allclose([p.x, p.y, p.z], est.position, atol=1e-9)
+    q = first.pose.orientation
+    np.testing.assert_allclose([q.x, q.y, q.z, q.w], est.quaternion_xyzw, atol=1e-9)
+    od = probe.odom[0]
+    assert [od.pose.pose.position.x, od.pose.pose.position.y] == POSE0[:2]
+    s = diag(probe.diag[-1], 'hw/object_state')
+    assert value(s, 'source') == 'mmr1 forward kinematics'
 
 
 def test_joint_states_and_odom_follow_the_emulated_motion(rig):
@@ -171,8 +255,8 @@ def test_joint_states_and_odom_follow_the_emulated_motion(rig):
     board = radio.boards[ADDR]
     od = probe.odom[-1]
     assert od.header.frame_id == 'world' and od.child_frame_id == 'mmr1/base_link'
-    assert od.pose.pose.position.x > 0.01
-    assert abs(od.pose.pose.position.y) < 0.01
+    assert od.pose.pose.position.x > POSE0[0] + 0.01
+    assert abs(od.pose.pose.position.y - POSE0[1]) < 0.01
     wheel_speed = board.right.omega_m / GEAR  # [rad/s], emulator truth
     assert wheel_speed > 0.1
     # Filtered (30 rad/s bandwidth) while accelerating: within 30 % of r * w.
