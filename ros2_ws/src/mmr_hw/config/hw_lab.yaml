@@ -2,7 +2,7 @@
 # Hardware config (config_file of the hw node; schema: docs/hw.md §Configuration) for the two
 # Mob_ETS robots of ch4_exp: `mmr run ch4_exp --backend hw --hw-config <this file>`.
 # Top-level keys: defaults of every robot; robots.<name>: that robot's values. The wheel
-# geometry, joint names and bus rate come from the scenario, not from here.
+# geometry, joint names and bus rate come from the run (robots, params, control_rate), not here.
 base_port: /dev/ttyUSB0        # one host XBee for both boards (they share the channel anyway)
 base_baud: 115200
 xbee_api_mode: 2

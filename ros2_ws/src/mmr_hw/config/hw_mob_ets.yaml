@@ -19,7 +19,8 @@ hw:
     watchdog_timeout: 0.1
     # wheel_radius [m] and wheel_separation [m] are not set here on purpose: they must equal
     # mmr_description's mob_ets set (measured on the robot). The node refuses to start until
-    # they are given, e.g. -p wheel_radius:=<r> -p wheel_separation:=<d>.
+    # they are given: -p params:=mob_ets (from mmr_description), or
+    # -p wheel_radius:=<r> -p wheel_separation:=<d>.
     encoder_counts_per_rev: 400
     gear_ratio: 30.0
     wheel_directions: [1, 1]
