@@ -6,6 +6,8 @@ ros2_control's ``SystemInterface``.
 arm) per robot and one base board per robot behind a host XBee radio (boards whose
 ``base_port`` is the same share one :class:`~mmr_hw.base_link.XBeeHost`). Time is always an
 argument: ``now`` is monotonic seconds (``time.monotonic()`` in the node; any clock in tests).
+Only the cycle-time statistic (write start to read end, ``hw/bus_cycle``) reads a clock of its
+own (``time.perf_counter``); no behaviour depends on it.
 
 Lifecycle and cycle::
 
@@ -48,7 +50,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -62,6 +64,9 @@ from mmr_hw.hw_config import HwConfig, RobotConfig
 from mmr_hw.transport import open_port
 from mmr_hw.wheel_core import DiffDriveOdometry, EncoderUnwrap, SecondOrderFilter, TorqueToSpeed
 from mmr_hw.xbee import DeframerStats
+
+if TYPE_CHECKING:  # pinocchio and the model load only when the object state is on
+    from mmr_hw.object_fk import ObjectEstimate
 
 __all__ = [
     'HardwareCore',
@@ -115,7 +120,7 @@ class HwState:
 
     time: float  # [s] the ``now`` of the read
     robots: tuple[RobotState, ...]
-    object: Any  # mmr_hw.object_fk.ObjectEstimate, or None (off, or robot 1 not read)
+    object: ObjectEstimate | None  # None: no grasps / object_state off, or robot 1 not read
     fault: str  # '' or the latched team fault
 
 
