@@ -452,7 +452,6 @@ class HardwareCore:
         except BaseException:
             self.close()
             raise
-        self._pool = ThreadPoolExecutor(len(self.robots), thread_name_prefix='bus')
         if self.cfg.object_state and self.cfg.grasps:
             from mmr_control.model import MMRModel
             from mmr_hw.object_fk import ObjectFK
@@ -485,8 +484,10 @@ class HardwareCore:
     def deactivate(self) -> list[str]:
         """Safe stop of every robot, in this order per robot: wheels disabled (ENABLE off,
         setpoint 0), then every servo Goal Torque 0, torque mode off, torque enable off. Best
-        effort: every device is tried; returns (and logs) what failed."""
+        effort: every device is tried; returns (and logs) what failed. A read still in flight
+        in a bus thread (a signal landed in :meth:`read`) is waited for first."""
         self.active = False
+        self._stop_pool()
         failures = self._safe_stop()
         for f in failures:
             self.log('error', f'safe stop: {f}')
@@ -494,9 +495,7 @@ class HardwareCore:
 
     def close(self) -> None:
         """Stop the bus threads and close every port (after :meth:`deactivate`)."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
-            self._pool = None
+        self._stop_pool()
         for r in self.robots:
             r.arm.close()
         for port in self._host_ports:
@@ -505,6 +504,11 @@ class HardwareCore:
             except OSError:
                 pass
         self._host_ports = []
+
+    def _stop_pool(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     def _safe_stop(self) -> list[str]:
         failures = []
@@ -570,6 +574,8 @@ class HardwareCore:
                 return self._state(now, [()] * len(self.robots), fresh=None)
         # The buses are independent ports: their round trips overlap (the SDK waits on the
         # serial port without the GIL), so N robots take about one robot's read.
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(len(self.robots), thread_name_prefix='bus')
         futures = [self._pool.submit(r.read_arm) for r in self.robots]
         wait(futures)  # every bus idle before a fault's safe stop writes to them
         fresh = []
