@@ -202,6 +202,9 @@ class DynamixelBus:
         failures = []
         if not self.is_open:
             return [f'port {self._port.port_name!r} not open']
+        # A signal that interrupted an SDK call leaves the port marked busy (COMM_PORT_BUSY on
+        # every later call); the caller owns the bus now.
+        self._port.is_using = False
         for i in self.ids:
             for addr, size in (
                 mx64.GOAL_TORQUE,
