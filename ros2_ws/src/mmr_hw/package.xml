@@ -11,6 +11,7 @@
   <exec_depend>mmr_ros</exec_depend>
   <exec_depend>mmr_msgs</exec_depend>
   <exec_depend>mmr_control</exec_depend>
+  <exec_depend>mmr_description</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

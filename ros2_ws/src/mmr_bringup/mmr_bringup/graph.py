@@ -33,7 +33,7 @@ __all__ = [
     'scenario_path',
 ]
 
-#: The two interchangeable robot backends (same topics, DESIGN.md "The graph").
+#: The two interchangeable robot backends (same topics, docs/topics.md).
 BACKENDS = ('sim', 'hw')
 #: Wall seconds the graph may take to come up (the sim holds step 0 that long) [s].
 STARTUP_TIMEOUT = 60.0

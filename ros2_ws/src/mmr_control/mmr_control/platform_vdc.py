@@ -40,16 +40,12 @@ import numpy as np
 
 from mmr_control.actuator import actuator_regressor
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams, regressor
+from mmr_control.rotations import rot_z
 from mmr_control.spatial import motion_cross, transform_matrix
 
 __all__ = ['PlatformGains', 'PlatformVDC', 'composite_platform_params']
 
 _Z = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
-
-
-def _rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -200,7 +196,7 @@ class PlatformVDC:
     def wheel_transforms(self, q: np.ndarray) -> list[np.ndarray]:
         """``^oU_w`` (6, 6) of both wheels at wheel angles q [rad], (3.8)."""
         return [
-            transform_matrix(R @ _rot_z(q[k]), p) for k, (R, p) in enumerate(self.wheel_placements)
+            transform_matrix(R @ rot_z(q[k]), p) for k, (R, p) in enumerate(self.wheel_placements)
         ]
 
     def torques(

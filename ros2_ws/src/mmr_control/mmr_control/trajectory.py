@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mmr_control.rotations import rot_z
+
 __all__ = [
     'TrajectorySample',
     'ObjectTrajectory',
@@ -72,7 +74,7 @@ class TrajectorySample:
     @property
     def rotation(self) -> np.ndarray:
         """Desired orientation ^wR_o, (3, 3): a yaw β about the world z axis."""
-        return _rot_z(self.x[3])
+        return rot_z(self.x[3])
 
     @property
     def twist(self) -> np.ndarray:
@@ -90,11 +92,6 @@ class TrajectorySample:
         v_b = rt @ self.dx[:3]
         w_b = np.array([0.0, 0.0, self.dx[3]])
         return np.concatenate([rt @ self.ddx[:3] - np.cross(w_b, v_b), [0.0, 0.0, self.ddx[3]]])
-
-
-def _rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 class ObjectTrajectory(ABC):

@@ -32,7 +32,8 @@ from typing import Any
 
 import yaml
 
-from mmr_hw import DEFAULT_JOINTS, mx64
+from mmr_description import ACTUATED_JOINTS
+from mmr_hw import mx64
 from mmr_hw.errors import ConfigError
 
 __all__ = [
@@ -47,7 +48,7 @@ __all__ = [
 
 # name, type, default (None: must come from a source), description
 ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
-    ('joint_names', 'list[str]', list(DEFAULT_JOINTS), 'actuated joints: 2 wheels, then arm'),
+    ('joint_names', 'list[str]', list(ACTUATED_JOINTS), 'actuated joints: 2 wheels, then arm'),
     ('dynamixel_port', 'str', '', 'Dynamixel bus serial URL (/dev/ttyUSB0, a pty, socket://)'),
     ('dynamixel_baud', 'int', 1_000_000, 'Dynamixel bus rate [baud]'),
     ('servo_ids', 'list[int]', [1, 2, 3, 4], 'MX-64T ids of joint_1..joint_m [-]'),

@@ -126,13 +126,31 @@ def test_activate_enables_torque_mode_and_configures_the_board(one):
 
 def test_read_write_follow_the_emulated_motion(one):
     states = one.cycles(1.0, TAU)
-    s = states[-1].robots[0]
+    # 20 Hz telemetry: at least 10 odometry samples; on a loaded machine keep cycling (up to
+    # 10 s more) until they have arrived, rather than failing on the wall clock.
+    end = time.monotonic() + 10.0
+    while sum(len(st.robots[0].odometry) for st in states) < 10 and time.monotonic() < end:
+        states += one.cycles(0.2, TAU)
+    assert sum(len(st.robots[0].odometry) for st in states) >= 10
+    # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi). The servos
+    # keep moving in real time and the emulator's answer trails its motion by up to one bus
+    # cycle, so a read lies between the bus positions two cycles before it and just after it
+    # (whatever the machine's load).
+    def joint_angles():
+        return np.array(DIRS) * (one.buses['mmr1'].positions() - math.pi)
+
+    before = joint_angles()
+    for _ in range(2):
+        now = time.monotonic()
+        assert one.core.set_command(0, JOINTS, TAU, now)
+        one.core.write(now)
+        s = one.core.read(time.monotonic()).robots[0]
+    after = joint_angles()
     assert s.fresh and s.name == 'mmr1' and list(s.joint_names) == JOINTS
     assert s.q.shape == s.qd.shape == s.effort.shape == (6,)
-    # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi); the bus has
-    # moved on since the read by at most one cycle.
-    expect = np.array(DIRS) * (one.buses['mmr1'].positions() - math.pi)
-    np.testing.assert_allclose(s.q[2:], expect, atol=0.05)
+    lo, hi = np.minimum(before, after), np.maximum(before, after)
+    tick = 2 * math.pi / 4096  # one position tick of the MX-64
+    assert np.all(s.q[2:] >= lo - tick) and np.all(s.q[2:] <= hi + tick), (before, s.q, after)
     assert s.q[2] > 0.05 and s.q[3] > 0.05 and s.qd[2] > 0.0
     # Measured effort k_t * Current(68) ~ the command (Goal Torque quantised to 6.6 mN.m); the
     # wheel effort is the commanded torque, clamped to wheel_torque_limit (2 N.m: unchanged).
@@ -141,7 +159,6 @@ def test_read_write_follow_the_emulated_motion(one):
     # Wheels: enabled setpoints went to the board and it turns forward.
     board = one.board('mmr1')
     assert board.enabled and board.right.speed_sp > 0.0 and board.left.speed_sp > 0.0
-    assert sum(len(st.robots[0].odometry) for st in states) >= 10  # 20 Hz telemetry, 1 s
     assert not s.stopped and s.fault == '' and states[-1].object is None  # no grasps given
 
 

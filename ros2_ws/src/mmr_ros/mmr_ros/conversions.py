@@ -11,6 +11,7 @@ import pinocchio as pin
 __all__ = [
     'stamp_ns',
     'set_stamp_ns',
+    'set_time_ns',
     'pose_to_se3',
     'se3_to_pose',
     'twist_to_array',
@@ -29,7 +30,13 @@ def stamp_ns(header) -> int:
 
 
 def set_stamp_ns(header, ns: int) -> None:
-    header.stamp.sec, header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+    """Set a header's stamp to integer nanoseconds."""
+    set_time_ns(header.stamp, ns)
+
+
+def set_time_ns(time, ns: int) -> None:
+    """Set a ``builtin_interfaces/Time`` (a stamp, ``/clock``) to integer nanoseconds."""
+    time.sec, time.nanosec = divmod(int(ns), 1_000_000_000)
 
 
 def pose_to_se3(pose) -> pin.SE3:

@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState
 from mmr_control.node_config import VALIDATORS
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
+from mmr_ros.conversions import set_time_ns
 from mmr_ros.node_main import spin_node
 from mmr_ros.param_spec import load_spec
 from mmr_ros.params import declare
@@ -317,10 +318,12 @@ class SimNode(Node):
 
 
 def _stamp(t: float):
+    """The stamp of sim time ``t`` [s], exact to the nanosecond (lockstep pairs by it)."""
     from builtin_interfaces.msg import Time
 
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    stamp = Time()
+    set_time_ns(stamp, round(t * 1e9))
+    return stamp
 
 
 def _set_pose(pose, p, q) -> None:

@@ -18,7 +18,6 @@ Conventions (docs/sim.md):
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ import pybullet as pb
 import pybullet_data
 from pybullet_utils import bullet_client
 
+from mmr_control.rotations import matrix_to_quat, quat_to_matrix, rotation_angle, rpy_to_quat
 from mmr_sim.config import RobotConfig, WorldConfig
 
 #: Start of the grasp solver when a robot gives no ``q_arm_guess``: elbow up, wrist down [rad].
@@ -41,35 +41,16 @@ _MASSLESS = 0.0
 
 
 # --- small SE(3) helpers (numpy; quaternions x y z w as PyBullet) ------------------------------
-def quat_to_rot(q: Sequence[float]) -> np.ndarray:
-    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w)."""
-    return np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
-
-
-def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:
-    """Quaternion (x, y, z, w) of URDF roll-pitch-yaw angles [rad] (R = Rz(y) Ry(p) Rx(r))."""
-    return tuple(pb.getQuaternionFromEuler(rpy))
-
-
 def _homog(p: Sequence[float], q: Sequence[float]) -> np.ndarray:
     T = np.eye(4)
-    T[:3, :3] = quat_to_rot(q)
+    T[:3, :3] = quat_to_matrix(q)
     T[:3, 3] = p
     return T
 
 
 def _pq(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Position (3,) and quaternion (x, y, z, w) (4,) of a homogeneous transform."""
-    R = T[:3, :3]
-    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
-    x = math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0
-    y = math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0
-    z = math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0
-    x = math.copysign(x, R[2, 1] - R[1, 2])
-    y = math.copysign(y, R[0, 2] - R[2, 0])
-    z = math.copysign(z, R[1, 0] - R[0, 1])
-    q = np.array([x, y, z, w])
-    return T[:3, 3].copy(), q / np.linalg.norm(q)
+    return T[:3, 3].copy(), matrix_to_quat(T[:3, :3])
 
 
 def _inv(T: np.ndarray) -> np.ndarray:
@@ -79,12 +60,7 @@ def _inv(T: np.ndarray) -> np.ndarray:
     return Ti
 
 
-def rotation_angle(R: np.ndarray) -> float:
-    """Angle [rad] of a rotation matrix (3, 3)."""
-    return float(math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))))
-
-
-# --- the description package (Engineer A's API) ------------------------------------------------
+# --- the description package (mmr_description) ------------------------------------------------
 @dataclass(frozen=True)
 class Description:
     """What the sim needs from ``mmr_description``: URDF paths and frame/joint names."""

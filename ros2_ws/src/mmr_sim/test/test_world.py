@@ -8,10 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from mmr_control.rotations import quat_to_matrix
 from mmr_description import ACTUATED_JOINTS, GRASP_FRAME, urdf_file
 from mmr_sim.config import WorldConfig
 from mmr_sim.layout import default_world
-from mmr_sim.world import SimWorld, quat_to_rot
+from mmr_sim.world import SimWorld
 
 G = 9.81
 
@@ -31,7 +32,7 @@ def _pin_model(scale_mass: dict, scale_inertia: dict) -> pin.Model:
 
 def _configuration(model: pin.Model, base_p, base_q, q_act) -> np.ndarray:
     """pinocchio q (planar root + joints) from the sim's measured base pose and joint angles."""
-    phi = math.atan2(*(quat_to_rot(base_q)[[1, 0], 0]))
+    phi = math.atan2(*(quat_to_matrix(base_q)[[1, 0], 0]))
     q = pin.neutral(model)
     q[:4] = [base_p[0], base_p[1], math.cos(phi), math.sin(phi)]
     for name, a in zip(ACTUATED_JOINTS, q_act, strict=True):
@@ -87,7 +88,7 @@ def test_static_hold_with_pinocchio_gravity_compensation():
         assert drift < 1e-3  # brief: object drift < 1 mm over 2 s
         f_sum, t_sum = np.zeros(3), np.zeros(3)
         for r in s.robots:
-            R = quat_to_rot(r.grasp_orientation)
+            R = quat_to_matrix(r.grasp_orientation)
             f_w, t_w = R @ r.ee_wrench[:3], R @ r.ee_wrench[3:]
             f_sum += f_w
             t_sum += t_w + np.cross(r.grasp_position - s.object_position, f_w)
@@ -125,7 +126,7 @@ def test_single_grasp_wrench_sign_and_frame():
             w.set_command(0, ACTUATED_JOINTS, tau.tolist())
             s = w.step()
         r = s.robots[0]
-        R = quat_to_rot(r.grasp_orientation)
+        R = quat_to_matrix(r.grasp_orientation)
         rr = s.object_position - r.grasp_position
         expected = np.concatenate([R.T @ [0.0, 0.0, G], R.T @ -np.cross(rr, [0.0, 0.0, -G])])
         np.testing.assert_allclose(r.ee_wrench, expected, atol=0.02 * G)
