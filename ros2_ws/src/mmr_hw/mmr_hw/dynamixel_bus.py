@@ -43,6 +43,10 @@ def check_sdk_version() -> str:
     return version
 
 
+#: Attempts of each torque-off write of :meth:`DynamixelBus.disable`.
+STOP_TRIES = 3
+
+
 @dataclass
 class ArmState:
     """One bulk read, per joint in bus order; shapes (m,)."""
@@ -196,8 +200,9 @@ class DynamixelBus:
     def disable(self) -> list[str]:
         """Torque off on every servo: Goal Torque 0, mode (70) = 0, Torque Enable (24) = 0.
 
-        Best effort: tries every servo even when one fails; returns the failures (empty = all
-        servos acknowledged).
+        Best effort: each write is tried up to :data:`STOP_TRIES` times (a status packet lost
+        once is not a servo left on), every servo even when one fails; returns the failures
+        (empty = all servos acknowledged).
         """
         failures = []
         if not self.is_open:
@@ -212,11 +217,15 @@ class DynamixelBus:
                 mx64.TORQUE_ENABLE,
             ):
                 fn = self._ph.write2ByteTxRx if size == 2 else self._ph.write1ByteTxRx
-                try:
-                    self._call(fn, i, addr, 0)
-                except (DynamixelCommError, TransportError) as exc:
-                    failures.append(f'servo {i} addr {addr}: {exc}')
-                    if isinstance(exc, TransportError):
+                for attempt in range(STOP_TRIES):
+                    try:
+                        self._call(fn, i, addr, 0)
+                        break
+                    except DynamixelCommError as exc:  # a lost status packet: write again
+                        if attempt == STOP_TRIES - 1:
+                            failures.append(f'servo {i} addr {addr}: {exc}')
+                    except TransportError as exc:
+                        failures.append(f'servo {i} addr {addr}: {exc}')
                         return failures
         return failures
 

@@ -165,3 +165,19 @@ def test_enable_retries_a_lost_status_packet_and_gives_up_on_a_dead_servo(arm):
     emu.drop_next(3)  # three in a row: a dead bus, not noise
     with pytest.raises(DynamixelCommError, match='no status packet'):
         bus.enable_torque_mode()
+
+
+def test_disable_retries_a_lost_status_packet_and_reports_a_dead_servo(arm):
+    bus, emu, dev = arm
+    bus.enable_torque_mode()
+    start = len([p for p in packets(dev.taps()[0]) if p[4] == 0x03])
+    emu.drop_next(2)  # the first two answers lost: the first torque-off write is tried 3 times
+    assert bus.disable() == []
+    writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03][start:]
+    assert writes[:3] == [(1, 71)] * 3 and writes[3] == (1, 70)
+    assert all(emu.servos[i].word(24) == 0 for i in emu.servos)  # every servo torque-off
+    emu.drop_next(3)  # three in a row: reported, and the other servos are still tried
+    failures = bus.disable()
+    assert len(failures) == 1 and failures[0].startswith('servo 1 addr 71')
+    writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03]
+    assert writes[-1] == (max(emu.servos), 24)

@@ -132,6 +132,7 @@ def test_read_write_follow_the_emulated_motion(one):
     while sum(len(st.robots[0].odometry) for st in states) < 10 and time.monotonic() < end:
         states += one.cycles(0.2, TAU)
     assert sum(len(st.robots[0].odometry) for st in states) >= 10
+
     # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi). The servos
     # keep moving in real time and the emulator's answer trails its motion by up to one bus
     # cycle, so a read lies between the bus positions two cycles before it and just after it
