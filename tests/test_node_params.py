@@ -55,6 +55,16 @@ def _start_controller(path, env):
     )
 
 
+def _mmr_param(env, *args):
+    return subprocess.run(
+        [sys.executable, '-m', 'mmr_bringup.cli', 'param', *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
 class Feeder:
     """Publishes the controller's lockstep inputs, collects its commands, calls its services."""
 
@@ -191,6 +201,14 @@ def test_controller_runs_from_params_yaml_and_tunes_gains_while_running(
         r = feeder.set('control_period', 0.01)
         assert not r.successful
         np.testing.assert_allclose(feeder.command(k), c, atol=1e-12)
+        # `mmr param` (ros2 param without ros2cli) sees the same node: dump, set, refusal.
+        dump = _mmr_param(ros_env, 'dump', '/mmr1/controller')
+        assert dump.returncode == 0, dump.stderr
+        values = yaml.safe_load(dump.stdout)['/mmr1/controller']['ros__parameters']
+        assert values['law'] == 'computed_torque' and values['gains.K_p'] == max(tau)
+        r = _mmr_param(ros_env, 'set', '/mmr1/controller', 'gains.K_d', '12.5')
+        assert r.returncode == 0, r.stderr
+        assert _mmr_param(ros_env, 'set', '/mmr1/controller', 'law', 'vdc').returncode == 1
         assert proc.poll() is None
     finally:
         feeder.close()

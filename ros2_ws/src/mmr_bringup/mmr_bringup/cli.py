@@ -6,6 +6,7 @@
                      [--hw-config FILE] [--wrench-source measured|observer] [--realtime] [--gui]
                      [--no-record] [--report]
     mmr report DIR_OR_BAG... [--out OUT]
+    mmr param dump NODE | mmr param set NODE NAME VALUE   [--domain-id N]
 
 ``mmr run`` resolves the scenario once into ``DIR/params.yaml`` (every node's parameters) and
 ``DIR/world.yaml`` (the sim's world), starts the backend (sim or hw), the coordinator and one
@@ -42,6 +43,8 @@ from mmr_bringup.graph import (
     write_run_files,
 )
 from mmr_bringup.metrics import METRIC_KEYS, summary_table
+from mmr_bringup.param_tool import add_arguments as add_param_arguments
+from mmr_bringup.param_tool import run_param
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.report_data import ReportError, read_run, run_metrics
@@ -473,6 +476,9 @@ def main(argv: list[str] | None = None) -> int:
     p_run.set_defaults(func=run)
     p_list = sub.add_parser('list', help='list the shipped scenarios')
     p_list.set_defaults(func=list_scenarios)
+    p_param = sub.add_parser('param', help="a running node's parameters (dump, set)")
+    add_param_arguments(p_param)
+    p_param.set_defaults(func=run_param)
     p_report = sub.add_parser('report', help='figures and report.md of recorded runs')
     add_report_arguments(p_report)
     p_report.set_defaults(func=run_report)
