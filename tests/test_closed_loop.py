@@ -191,7 +191,8 @@ def test_a_killed_mmr_run_leaves_no_node_behind(tmp_path, ros_env):
             time.sleep(0.2)
         else:
             pytest.fail('the run did not start')
-        assert len(_leftovers(str(out))) == 5  # mmr run, sim, coordinator, two controllers
+        # mmr run, sim, coordinator, two controllers and the recorder (--no-record: a temporary bag)
+        assert len(_leftovers(str(out))) == 6
     finally:
         cli.send_signal(signal.SIGKILL)
         cli.wait(timeout=10)
