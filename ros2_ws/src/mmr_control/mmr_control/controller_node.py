@@ -16,6 +16,9 @@ Triggering (parameter ``trigger``):
   arrived; the command carries ``step = k``. Deterministic, and as fast as the graph allows.
 * ``timer``: a timer every ``control_period`` (in sim time under ``use_sim_time``, else wall
   time) runs the law on the latest inputs, as on the lab robots.
+
+Parameters (``controller_params.yaml`` and the law's ``gains.<name>``, docs/parameters.md); the
+gains the law declares tunable may be set while it runs, from the next control period on.
 """
 
 from __future__ import annotations

@@ -1,15 +1,16 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """Node ``coordinator``: owns the object — trajectory, object-level VDC, contact references.
 
-Loads the scenario, waits until every robot is up (its controller subscribes to its contact
-reference and the backend publishes its state), then runs the trajectory: every control
-period, from ``/object/state`` and the robots' contact wrenches (``/mmr<i>/ee_wrench``, or with the
-scenario's ``wrench_source: observer`` the controllers' ``/mmr<i>/ee_wrench_estimate``,
-docs/observer.md), the object level of the law
-(from :data:`mmr_control.laws.REGISTRY`; for ``vdc``
-:class:`mmr_control.object_control.ObjectController`) gives each robot its required contact
-twist and wrench, published on ``/mmr<i>/contact_reference``; the desired object motion and the
-internal-force reference go on ``/object/reference``.
+Parameters (``coordinator_params.yaml``, docs/parameters.md): the law and its ``gains.<name>``,
+the robots and their grasps, the trajectory, the internal-force reference, the timing. It waits
+until every robot is up (its controller subscribes to its contact reference and the backend
+publishes its state), then runs the trajectory: every control period, from ``/object/state``
+and the robots' contact wrenches (``/mmr<i>/ee_wrench``, or with ``wrench_source: observer``
+the controllers' ``/mmr<i>/ee_wrench_estimate``, docs/observer.md), the object level of the law
+(from :data:`mmr_control.laws.REGISTRY`) gives each robot its required contact twist and
+wrench, published on ``/mmr<i>/contact_reference``; the desired object motion and the
+internal-force reference go on ``/object/reference``. The tunable gains and
+``internal_force.lambda_d`` may be set while it runs.
 
 Phases on ``/coordinator/status``: ``waiting`` (for the robots) → ``running`` → ``finished``
 (the scenario's duration has elapsed; the final pose is held) or ``stopped`` (the ``~/stop``
