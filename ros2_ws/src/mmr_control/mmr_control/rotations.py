@@ -35,10 +35,15 @@ def rpy_to_matrix(rpy: Sequence[float]) -> np.ndarray:
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) (4,) of a rotation matrix (3, 3)."""
+    """Unit quaternion (x, y, z, w) (4,) of a rotation matrix (3, 3), with w >= 0.
+
+    q and -q are the same rotation, but not to every consumer: PyBullet's fixed constraints
+    (the grasps) are given their frame orientation as a quaternion, so the sign is fixed here.
+    """
     q = pin.Quaternion(np.asarray(R, dtype=float))
     q.normalize()
-    return np.array(q.coeffs())
+    c = np.array(q.coeffs())
+    return -c if c[3] < 0.0 else c
 
 
 def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:
