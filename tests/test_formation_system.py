@@ -1,9 +1,11 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Ch. 3 formation in the simulation (lockstep), the real graph in separate processes.
+"""Ch. 3 formation in the simulation (lockstep), on the common path: ``mmr run`` then
+``mmr report``.
 
-``python -m mmr_control.formation_run`` starts ``sim`` (a world of two Mob_ETS robots without
-object, arms held), the virtual ``leader`` and two ``follower`` nodes over DDS in the test's
-own domain, records the odometries and writes metrics.json (docs/formation.md).
+``mmr run formation_<name>`` starts ``sim`` (a world of two Mob_ETS robots without object, arms
+held), the virtual ``leader`` and two ``follower`` nodes as separate processes over DDS in the
+test's own domain, records the bag and writes metrics.json from it; ``mmr report`` draws
+Figs. 3.5–3.8 and the metrics table from the same bag (docs/formation.md).
 """
 
 import json
@@ -13,29 +15,28 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
+
+from mmr_bringup.graph import node_specs, scenario_path, write_run_files
+from mmr_bringup.report_data import read_run, run_metrics
+from mmr_bringup.scenarios import load_scenario
+from mmr_control.formation import formation_state
 
 pytestmark = pytest.mark.system
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-CONFIG = ROOT / 'ros2_ws' / 'src' / 'mmr_control' / 'config'
 
-
-def _run(config: str, out: pathlib.Path, env: dict, *extra: str) -> dict:
-    proc = subprocess.run(
-        [
-            sys.executable,
-            '-m',
-            'mmr_control.formation_run',
-            str(CONFIG / config),
-            '--out',
-            str(out),
-            *extra,
-        ],
+def _mmr(env: dict, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, '-m', 'mmr_bringup.cli', *args],
         env=env,
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
     )
+
+
+def _run(scenario: str, out: pathlib.Path, env: dict, *extra: str) -> dict:
+    proc = _mmr(env, 'run', scenario, '--out', str(out), *extra)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     left = subprocess.run(['pgrep', '-af', str(out)], capture_output=True, text=True).stdout
     assert not [x for x in left.splitlines() if 'pgrep' not in x], 'processes left running'
@@ -44,21 +45,30 @@ def _run(config: str, out: pathlib.Path, env: dict, *extra: str) -> dict:
 
 def test_sinusoid_followers_enter_their_regions_and_stay(tmp_path, ros_env):
     # 20 s of the 45 s scenario (the leader is halfway along the sine, at its peak speed).
-    m = _run('formation_sinusoid.yaml', tmp_path / 'sin', ros_env, '--duration', '20')
-    assert m['complete'] and m['duration_s'] == pytest.approx(20.0, abs=0.01)
+    out = tmp_path / 'sin'
+    m = _run('formation_sinusoid', out, ros_env, '--duration', '20')
+    assert m['complete'] and m['duration_s'] == pytest.approx(20.0, abs=0.01), m
     assert all(c == 0 for c in m['exit_codes'].values()), m['exit_codes']
     for name, f in m['followers'].items():
         # Ch. 3.5: "follow their desired generated trajectory in less than 10 seconds".
         assert f['time_to_enter_s'] is not None and f['time_to_enter_s'] < 10.0, (name, f)
         assert f['fraction_inside_after_entry'] >= 0.95, (name, f)
-    assert (tmp_path / 'sin' / 'formation.png').is_file()
+    # mmr report: the Ch. 3 figures and the same metrics (same function, same bag).
+    proc = _mmr(ros_env, 'report', str(out))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    report = out / 'report'
+    assert (report / 'formation_sinusoid_formation.png').is_file()
+    assert (report / 'formation_sinusoid_trajectories.png').is_file()
+    again = run_metrics(read_run(out))
+    assert json.loads(json.dumps(again['followers'])) == m['followers']
+    md = (report / 'report.md').read_text()
+    t1 = m['followers']['mmr1']['time_to_enter_s']
+    assert f'| mmr1: time to enter its region [s] | {t1:.3f} |' in md
 
 
 def test_corridor_reconfigures_before_the_walls_without_collision(tmp_path, ros_env):
     # 36 s: both followers through the corridor (x in [5, 7.5] m) and out.
-    m = _run(
-        'formation_corridor.yaml', tmp_path / 'cor', ros_env, '--duration', '36', '--no-figures'
-    )
+    m = _run('formation_corridor', tmp_path / 'cor', ros_env, '--duration', '36')
     assert m['complete'], m
     for name, f in m['followers'].items():
         assert f['phase_at_corridor_entry'] == 1, (name, f)  # switched to (3.41) before it
@@ -73,9 +83,11 @@ def test_corridor_reconfigures_before_the_walls_without_collision(tmp_path, ros_
 
 
 def test_a_follower_lost_mid_run_leaves_the_other_following(tmp_path, ros_env):
+    # --kill (a testing option of mmr run): SIGKILL mmr2's follower at 6 s of the run; the sim
+    # then waits --command-timeout for it every period and applies zero torque.
     out = tmp_path / 'kill'
     m = _run(
-        'formation_sinusoid.yaml',
+        'formation_sinusoid',
         out,
         ros_env,
         '--duration',
@@ -84,24 +96,58 @@ def test_a_follower_lost_mid_run_leaves_the_other_following(tmp_path, ros_env):
         'mmr2@6.0',
         '--command-timeout',
         '0.02',
-        '--no-figures',
     )
-    assert m['complete'] and m['killed'] == 'mmr2'
-    assert m['exit_codes']['mmr2'] == -9
-    assert all(c == 0 for n, c in m['exit_codes'].items() if n != 'mmr2'), m['exit_codes']
-    d = np.load(out / 'trajectory.npz')
-    t = d['t']
-    after = t > 6.5
-    assert np.isnan(d['mmr2'][after]).all()
+    assert m['complete'] and m['killed'] == 'mmr2/follower', m
+    assert m['exit_codes']['mmr2/follower'] == -9
+    assert all(c == 0 for n, c in m['exit_codes'].items() if n != 'mmr2/follower'), m
+    assert 6.0 <= m['last_command_s']['mmr2'] < 7.0, m
+    run = read_run(out)
+    after = run.t > 7.0
+    assert np.isnan(run.P_f['mmr2'][after]).all()  # gone: no command after the kill
+    assert m['missed_commands'] > 0
     # mmr1 stays in its region after the loss, while the leader keeps moving.
-    from mmr_control.formation import formation_state
-    from mmr_control.formation_config import FormationScenario
-
-    sc = FormationScenario.load(CONFIG / 'formation_sinusoid.yaml')
-    r = sc.follower('mmr1').schedule.at(0.0)
+    r = run.scenario.follower('mmr1').schedule.at(0.0)
+    d = run.scenario.formation.d
     inside = [
-        r.contains(*formation_state(pl, pf, sc.formation.d)[:2])
-        for pl, pf in zip(d['leader'][after], d['mmr1'][after], strict=True)
+        r.contains(*formation_state(pl, pf, d)[:2])
+        for pl, pf in zip(run.P_l[after], run.P_f['mmr1'][after], strict=True)
     ]
     assert np.mean(inside) >= 0.95
-    assert d['leader'][after][-1, 0] - d['leader'][after][0, 0] > 0.1  # [m] the leader moved
+    assert run.P_l[after][-1, 0] - run.P_l[after][0, 0] > 0.1  # [m] the leader moved
+
+
+@pytest.mark.parametrize(
+    'node, key, value, message',
+    [
+        ('/leader/leader', 'control_period', -0.005, 'parameter control_period: -0.005 must be'),
+        ('/leader/leader', 'lookahead', 3, 'parameter lookahead: 3 must be one of [0, 1]'),
+        ('/leader/leader', 'trajectory.end', [1.0, 2.0], 'parameter trajectory.end'),
+        ('/mmr1/follower', 'ranges', [1.0, 1.4, 4.0], 'parameter ranges'),
+        ('/mmr1/follower', 'switch_x', [1.0], 'parameter ranges: range schedule'),
+        ('/mmr1/follower', 'params', 'mob', "parameter params: 'mob' is not a parameter set"),
+        ('/mmr1/follower', 'arm.bandwidth', 150.0, 'parameter arm.bandwidth'),
+    ],
+)
+def test_a_bad_parameter_stops_the_node_with_one_line(tmp_path, ros_env, node, key, value, message):
+    sc = load_scenario(scenario_path('formation_sinusoid'))
+    specs, path = write_run_files(sc, tmp_path, lambda w: node_specs(sc, world_file=w))
+    data = yaml.safe_load(path.read_text())
+    data[node]['ros__parameters'][key] = value
+    path.write_text(yaml.safe_dump(data))
+    spec = next(s for s in specs if s.fqn() == node)
+    module = {'leader': 'formation_leader_node', 'follower': 'formation_follower_node'}
+    proc = subprocess.Popen(
+        [sys.executable, '-m', f'mmr_control.{module[spec.executable]}', *spec.ros_args(path)],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f'{node} did not refuse its bad parameter')
+    assert proc.returncode == 1
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f'{spec.executable}: ') and message in lines[0]

@@ -14,6 +14,14 @@ same graph), shows progress, stops everything cleanly at the end or on Ctrl-C, a
 ``DIR/metrics.json``, computed from the run's bag once the graph has stopped (the function
 ``mmr report`` uses: :func:`write_metrics`). Each process's output goes to
 ``DIR/logs/<node>.log``.
+
+A formation scenario (``kind: formation``, thesis Ch. 3, docs/formation.md) runs the same way:
+the sim, the virtual leader and one follower per robot, supervised on ``/leader/status``; the
+options of the transport graph (``--law``, ``--robots``, ``--wrench-source``, ``--backend hw``)
+are refused. Two testing options, not shown by ``--help``: ``--kill NODE@T`` SIGKILLs the node
+``NODE`` (its label, e.g. ``mmr2/follower``, or its namespace, ``mmr2``) once the run's time
+reaches T [s] (a robot lost mid-run; its exit is then not a failure), and ``--command-timeout
+S`` sets the sim's lockstep wait for a step's commands [wall s] (short with a killed robot).
 """
 
 from __future__ import annotations
@@ -33,6 +41,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from mmr_bringup.formation_report import FORMATION_METRIC_KEYS, formation_summary
 from mmr_bringup.graph import (
     BACKENDS,
     STARTUP_TIMEOUT,
@@ -45,7 +54,8 @@ from mmr_bringup.metrics import METRIC_KEYS, summary_table
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.report_data import ReportError, read_run, run_metrics
-from mmr_bringup.scenarios import shipped_scenarios
+from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenarios
+from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.node_main import PARENT_ENV
 
@@ -116,6 +126,13 @@ class _Graph:
             self.stop()
             raise
 
+    def kill(self, label: str) -> None:
+        """SIGKILL the node ``label`` (``mmr run --kill``: a robot lost mid-run)."""
+        for spec, proc, _ in self.procs:
+            if spec.label() == label and proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
     def exited(self) -> list[tuple[NodeSpec, int, Path]]:
         return [(s, p.returncode, log) for s, p, log in self.procs if p.poll() is not None]
 
@@ -180,25 +197,74 @@ class _Progress:
             self.stream.flush()
 
 
-def _default_out(scenario: Scenario) -> Path:
+def _default_out(scenario: Scenario | FormationScenario) -> Path:
     stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
-    return Path('runs') / f'{scenario.name}-{scenario.law}-{stamp}'
+    law = 'formation' if isinstance(scenario, FormationScenario) else scenario.law
+    return Path('runs') / f'{scenario.name}-{law}-{stamp}'
+
+
+def _formation_refusals(args: argparse.Namespace) -> list[str]:
+    """The ``mmr run`` options a formation scenario does not take."""
+    out = []
+    for flag, attr in (
+        ('--law', 'law'),
+        ('--robots', 'robots'),
+        ('--wrench-source', 'wrench_source'),
+        ('--hw-config', 'hw_config'),
+    ):
+        if getattr(args, attr, None) is not None:
+            out.append(flag)
+    if args.backend != 'sim':
+        out.append(f'--backend {args.backend}')
+    return out
+
+
+def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] | None:
+    """``NODE@T`` of ``--kill``: the label of the node to kill and the time [s]; ValueError."""
+    if not kill:
+        return None
+    name, _, at = kill.partition('@')
+    labels = [s.label() for s in specs if s.executable not in ('sim', 'hw', 'recorder')]
+    match = [x for x in labels if x == name or x.split('/')[0] == name]
+    try:
+        t = float(at)
+    except ValueError:
+        t = float('nan')
+    if len(match) != 1 or not math.isfinite(t):
+        raise ValueError(
+            f'--kill {kill!r}: expected NODE@T, NODE one of {", ".join(labels)} (or its '
+            f'namespace) and T a time [s]'
+        )
+    return match[0], t
 
 
 def run(args: argparse.Namespace) -> int:
     """``mmr run``: returns the process exit code."""
     try:
         path = scenario_path(args.scenario)
-        scenario = Scenario.load(
-            path,
-            law=args.law,
-            robots=args.robots,
-            duration=args.duration,
-            wrench_source=args.wrench_source,
-        )
-    except (ScenarioError, FileNotFoundError) as exc:
+        if scenario_kind(path) == 'formation':
+            refused = _formation_refusals(args)
+            if refused:
+                print(
+                    f'mmr run: {args.scenario} is a formation scenario (thesis Ch. 3): '
+                    f'{", ".join(refused)} does not apply (sim only; its followers and laws '
+                    f'are the scenario\'s)',
+                    file=sys.stderr,
+                )
+                return 2
+            scenario = load_scenario(path, duration=args.duration)
+        else:
+            scenario = Scenario.load(
+                path,
+                law=args.law,
+                robots=args.robots,
+                duration=args.duration,
+                wrench_source=args.wrench_source,
+            )
+    except (ScenarioError, FormationConfigError, FileNotFoundError, ValueError) as exc:
         print(f'mmr run: {exc}', file=sys.stderr)
         return 2
+    formation = isinstance(scenario, FormationScenario)
     out = Path(args.out) if args.out else _default_out(scenario)
     if (out / 'metrics.json').exists():
         print(
@@ -229,8 +295,10 @@ def run(args: argparse.Namespace) -> int:
                 gui=args.gui,
                 auto_start=False,
                 world_file=world_file,
+                command_timeout=getattr(args, 'command_timeout', None),
             ),
         )
+        kill = _kill_target(getattr(args, 'kill', None), specs)
     except ValueError as exc:  # e.g. a grasp that cannot be reached at the start
         print(f'mmr run: {exc}', file=sys.stderr)
         if scratch is not None:
@@ -245,11 +313,19 @@ def run(args: argparse.Namespace) -> int:
 
     from mmr_bringup.monitor import RunMonitor
 
+    if formation:
+        what = (
+            f'formation ({scenario.description or scenario.name}), virtual leader and '
+            f'{len(scenario.followers)} followers'
+        )
+    else:
+        what = f'({scenario.description}) with law {scenario.law}, {len(scenario.robots)} robots'
     print(
-        f'mmr run: {scenario.name} ({scenario.description}) with law {scenario.law}, '
-        f'{len(scenario.robots)} robots, {scenario.duration:g} s, backend {args.backend}, '
+        f'mmr run: {scenario.name} {what}, {scenario.duration:g} s, backend {args.backend}, '
         f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}\n         output: {out}'
     )
+    head = 'leader' if formation else 'coordinator'
+    killed: str | None = None
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
     progress = _Progress(sys.stdout)
@@ -277,7 +353,15 @@ def run(args: argparse.Namespace) -> int:
         graph = _Graph(specs, params_file, env, out / 'logs')
         while not interrupted:
             time.sleep(0.05)
-            dead = graph.exited()
+            if (
+                kill is not None
+                and killed is None
+                and monitor.phase == 'running'
+                and monitor.elapsed >= kill[1]
+            ):
+                graph.kill(kill[0])
+                killed = kill[0]
+            dead = [d for d in graph.exited() if d[0].label() != killed]
             if dead:
                 spec, code, log = dead[0]
                 if monitor.phase in ('finished',) and code == 0:
@@ -285,7 +369,7 @@ def run(args: argparse.Namespace) -> int:
                 failure = f'{spec.label()} exited with code {code}: {_tail(log) or "(no output)"}'
                 break
             if monitor.coordinator_errors and monitor.phase == 'error':
-                failure = 'coordinator: ' + '; '.join(monitor.coordinator_errors)
+                failure = f'{head}: ' + '; '.join(monitor.coordinator_errors)
                 break
             if monitor.phase == 'finished':
                 break
@@ -296,7 +380,7 @@ def run(args: argparse.Namespace) -> int:
             if monitor.phase == 'running' and last is not None:
                 if time.monotonic() - last > _STALL_TIMEOUT:
                     failure = (
-                        f'the run stalled: the scenario time on /coordinator/status did not '
+                        f'the run stalled: the scenario time on /{head}/status did not '
                         f'advance for {_STALL_TIMEOUT:g} s (see {out / "logs"})'
                     )
                     break
@@ -308,7 +392,7 @@ def run(args: argparse.Namespace) -> int:
                 and start_future.done()
                 and not start_future.result().success
             ):
-                failure = f'the coordinator refused to start: {start_future.result().message}'
+                failure = f'the {head} refused to start: {start_future.result().message}'
                 break
             if monitor.phase == 'waiting' and wall > STARTUP_TIMEOUT:
                 failure = (
@@ -337,7 +421,7 @@ def run(args: argparse.Namespace) -> int:
     elif interrupted:
         print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
         result = 130
-    bad = {k: v for k, v in codes.items() if v not in (0, -signal.SIGINT)}
+    bad = {k: v for k, v in codes.items() if v not in (0, -signal.SIGINT) and k != killed}
     if bad and not failure:
         print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)
         result = result or 1
@@ -349,21 +433,28 @@ def run(args: argparse.Namespace) -> int:
         failure = f'nodes ended with errors: {bad}'
     try:
         if graph is not None:
-            metrics = write_metrics(
-                out,
-                bag,
-                {
+            if formation:
+                info = {
+                    'scenario': scenario.name,
+                    'robots': len(scenario.followers),
+                    'exit_codes': codes,
+                    'killed': killed,
+                }
+            else:
+                info = {
                     'scenario': scenario.name,
                     'law': scenario.law,
                     'robots': len(scenario.robots),
                     'exit_codes': codes,
-                },
-                failure,
-            )
+                }
+            metrics = write_metrics(out, bag, info, failure)
             if metrics.get('failure') and not failure:
                 print(f'mmr run: {metrics["failure"]}', file=sys.stderr)
                 result = result or 1
-            print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
+            if formation:
+                print(f'\n{scenario.name} / formation:\n{formation_summary(metrics)}')
+            else:
+                print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
             outputs = 'metrics.json, scenario.yaml, logs/' + ('' if scratch else ', bag/')
             print(f'\n  outputs: {out}/ ({outputs})')
     finally:
@@ -401,6 +492,9 @@ def write_metrics(
     """
     from mmr_bringup.recorder import RecorderError, recover_bag
 
+    formation = (out / 'scenario.yaml').is_file() and scenario_kind(
+        out / 'scenario.yaml'
+    ) == 'formation'
     try:
         if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
             recover_bag(bag)
@@ -408,11 +502,14 @@ def write_metrics(
         metrics = run_metrics(data)
         if not data.t.size and failure is None:
             failure = (
-                f'no metrics: no /object/reference and /object/state with matching stamps in {bag}'
+                f'no metrics: no /leader/odom sample in {bag}'
+                if formation
+                else f'no metrics: no /object/reference and /object/state with matching '
+                f'stamps in {bag}'
             )
     except (ReportError, RecorderError, OSError, ValueError) as exc:
         # A bag the metrics cannot be read from: the run's metrics.json still says why.
-        metrics = {key: None for key in METRIC_KEYS}
+        metrics = {key: None for key in (FORMATION_METRIC_KEYS if formation else METRIC_KEYS)}
         failure = failure or f'no metrics: {exc}'
     metrics.update(run)
     metrics['complete'] = failure is None
@@ -433,25 +530,31 @@ def _jsonable(x):
 
 
 def list_scenarios(_: argparse.Namespace) -> int:
-    """``mmr list``: the shipped scenarios, one line each."""
+    """``mmr list``: the shipped scenarios, one line each, with their kind."""
     for name, path in shipped_scenarios().items():
         try:
-            s = Scenario.load(path)
+            s = load_scenario(path)
+            kind = s.kind if isinstance(s, FormationScenario) else 'transport'
+            n = len(s.followers) if isinstance(s, FormationScenario) else len(s.robots)
             print(
-                f'{name:<18} {s.params:<11} {len(s.robots)} robots  {s.duration:5.1f} s  '
+                f'{name:<20} {kind:<10} {s.params:<11} {n} robots  {s.duration:5.1f} s  '
                 f'{s.thesis:<28} {s.description}'
             )
-        except ScenarioError as exc:
-            print(f'{name:<18} INVALID: {exc}')
+        except (ScenarioError, FormationConfigError, ValueError) as exc:
+            print(f'{name:<20} INVALID: {exc}')
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     # `mmr list | head` ends quietly, as a shell tool should.
     signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    parser = argparse.ArgumentParser(prog='mmr', description='mmr: cooperative transport runs')
+    parser = argparse.ArgumentParser(
+        prog='mmr', description='mmr: cooperative transport and formation runs'
+    )
     sub = parser.add_subparsers(dest='command', required=True)
-    p_run = sub.add_parser('run', help='run a scenario (sim, coordinator, controllers)')
+    p_run = sub.add_parser(
+        'run', help='run a scenario (sim, coordinator, controllers; or a formation)'
+    )
     p_run.add_argument('scenario', help='a scenario name (mmr list) or a YAML file')
     p_run.add_argument('--law', choices=LAWS, help='control law (default: the scenario\'s)')
     p_run.add_argument('--robots', type=int, help='number of robots (ring-layout scenarios)')
@@ -470,6 +573,9 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--no-record', action='store_true', help='do not record a bag')
     p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
+    # Testing options (module docstring), not shown by --help.
+    p_run.add_argument('--kill', help=argparse.SUPPRESS)
+    p_run.add_argument('--command-timeout', type=float, help=argparse.SUPPRESS)
     p_run.set_defaults(func=run)
     p_list = sub.add_parser('list', help='list the shipped scenarios')
     p_list.set_defaults(func=list_scenarios)

@@ -17,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from mmr_control.formation_config import FormationScenario
 from mmr_control.placement import Placement, start_headings, start_placements
 from mmr_control.scenario import Scenario
 from mmr_description import LINKS
@@ -25,6 +26,7 @@ __all__ = [
     'BACKENDS',
     'STARTUP_TIMEOUT',
     'NodeSpec',
+    'formation_node_specs',
     'node_specs',
     'placements',
     'sim_world',
@@ -91,7 +93,7 @@ def scenario_path(name_or_path: str) -> Path:
     return shipped[name_or_path]
 
 
-def write_effective_scenario(scenario: Scenario, out_dir: Path) -> Path:
+def write_effective_scenario(scenario: Scenario | FormationScenario, out_dir: Path) -> Path:
     """Write the scenario with its overrides applied to ``out_dir/scenario.yaml``.
 
     What was authored, with the ``mmr run`` overrides baked in; no node reads it (the nodes run
@@ -160,7 +162,7 @@ def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:
 
 
 def node_specs(
-    scenario: Scenario,
+    scenario: Scenario | FormationScenario,
     backend: str = 'sim',
     bag: Path | None = None,
     hw_config: Path | None = None,
@@ -169,6 +171,7 @@ def node_specs(
     gui: bool = False,
     auto_start: bool = True,
     world_file: Path | None = None,
+    command_timeout: float | None = None,
 ) -> list[NodeSpec]:
     """The nodes of a run with every parameter they run with: the scenario resolved once.
 
@@ -189,10 +192,25 @@ def node_specs(
         does once its watcher and the recorder are connected).
     world_file : Path, optional
         Where the sim's world (:func:`sim_world`) is written (:func:`write_run_files`).
+    command_timeout : float, optional
+        The sim's lockstep wait for a step's commands [wall s] (default: the sim's own).
 
     Lockstep simulation pairs every message by its step; real time (``realtime`` or the
-    hardware) runs the coordinator and the controllers on timers on the latest inputs.
+    hardware) runs the coordinator and the controllers on timers on the latest inputs. A
+    formation scenario gives :func:`formation_node_specs` (sim only).
     """
+    if isinstance(scenario, FormationScenario):
+        if backend != 'sim':
+            raise ValueError(f'a formation scenario runs in the sim only, not on {backend!r}')
+        return formation_node_specs(
+            scenario,
+            bag,
+            realtime=realtime,
+            gui=gui,
+            auto_start=auto_start,
+            world_file=world_file,
+            command_timeout=command_timeout,
+        )
     if backend not in BACKENDS:
         raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
     trigger = 'timer' if (realtime or backend == 'hw') else 'lockstep'
@@ -215,6 +233,7 @@ def node_specs(
                     'mode': 'realtime' if realtime else 'lockstep',
                     'gui': gui,
                     'startup_timeout': STARTUP_TIMEOUT,
+                    **({} if command_timeout is None else {'command_timeout': command_timeout}),
                 },
             )
         )
@@ -266,20 +285,119 @@ def node_specs(
             NodeSpec('mmr_control', 'controller', 'controller', f'/{robot.name}', controller)
         )
     if bag is not None:
-        specs.append(
-            NodeSpec(
-                'mmr_bringup',
-                'recorder',
-                'recorder',
-                '/',
-                {'output': str(Path(bag).resolve()), 'use_sim_time': sim_time},
-            )
+        specs.append(_recorder(bag, sim_time))
+    return specs
+
+
+def _recorder(bag: Path, sim_time: bool) -> NodeSpec:
+    return NodeSpec(
+        'mmr_bringup',
+        'recorder',
+        'recorder',
+        '/',
+        {'output': str(Path(bag).resolve()), 'use_sim_time': sim_time},
+    )
+
+
+def formation_node_specs(
+    scenario: FormationScenario,
+    bag: Path | None = None,
+    *,
+    realtime: bool = False,
+    gui: bool = False,
+    auto_start: bool = True,
+    world_file: Path | None = None,
+    command_timeout: float | None = None,
+) -> list[NodeSpec]:
+    """The nodes of a formation run (thesis Ch. 3, docs/formation.md), fully resolved.
+
+    ``sim`` with the followers' world (no object, arms at ``q_hold``:
+    :meth:`FormationScenario.world`), the virtual ``leader`` in ``/leader`` and one
+    ``follower`` per robot in ``/<name>``, and the ``recorder`` with a bag. The options are
+    those of :func:`node_specs`; ``auto_start`` False holds the leader until
+    ``/leader/start`` is called (what ``mmr run`` does once the recorder listens).
+    """
+    from mmr_control.node_config import node_spec
+
+    sc = scenario
+    period = sc.control_period
+    specs = [
+        NodeSpec(
+            'mmr_sim',
+            'sim',
+            'sim',
+            '/',
+            {
+                'world_file': '' if world_file is None else str(Path(world_file).resolve()),
+                'params': sc.params,
+                'robots': len(sc.followers),
+                'control_period': period,
+                'mode': 'realtime' if realtime else 'lockstep',
+                'gui': gui,
+                'startup_timeout': STARTUP_TIMEOUT,
+                **({} if command_timeout is None else {'command_timeout': command_timeout}),
+            },
         )
+    ]
+    gains = {k: float(v.default) for k, v in node_spec('leader').items() if k.startswith('gains.')}
+    gains.update({f'gains.{k}': float(v) for k, v in sc.leader_gains.items()})
+    leader = {
+        'scenario_name': sc.name,
+        'params': sc.params,
+        'control_period': period,
+        'duration': sc.duration,
+        'trigger': 'clock',
+        'frame_prefix': 'leader',
+        'lookahead': 1,
+        'auto_start': auto_start,
+        'status_period': 0.1,
+        'q_hold': [float(v) for v in sc.q_hold],
+        'trajectory.start': [float(v) for v in sc.leader_start],
+        'trajectory.end': [float(v) for v in sc.leader_end],
+        'trajectory.duration': float(sc.leader_duration),
+        'trajectory.periods': float(sc.leader_periods),
+        **gains,
+        'use_sim_time': True,
+    }
+    specs.append(NodeSpec('mmr_control', 'leader', 'leader', '/leader', leader))
+    fo, pl = sc.formation, sc.platform
+    for f in sc.followers:
+        follower = {
+            'robot': f.name,
+            'params': sc.params,
+            'control_period': period,
+            'trigger': 'timer' if realtime else 'lockstep',
+            'leader_topic': '/leader/odom',
+            'ranges': [
+                float(v)
+                for r in f.schedule.ranges
+                for v in (r.l_min, r.l_max, r.psi_min, r.psi_max)
+            ],
+            'switch_x': [float(x) for x in f.schedule.until_x],
+            'formation.d': float(fo.d),
+            'formation.p': int(fo.p),
+            'formation.K_lf': [float(v) for v in fo.K_lf],
+            'formation.rate_limit': [float(v) for v in fo.rate_limit],
+            'formation.v_max': float(fo.v_max),
+            'formation.w_max': float(fo.w_max),
+            'formation.l_eps': float(fo.l_eps),
+            'formation.accel_limit': [float(v) for v in fo.accel_limit],
+            **{f'platform.{k}': float(getattr(pl, k)) for k in pl.__dataclass_fields__},
+            'platform.theta_scale': float(sc.theta_scale),
+            'arm.q_hold': [float(v) for v in sc.q_hold],
+            'arm.bandwidth': float(sc.arm_bandwidth),
+            'use_sim_time': True,
+        }
+        specs.append(NodeSpec('mmr_control', 'follower', 'follower', f'/{f.name}', follower))
+    if bag is not None:
+        specs.append(_recorder(bag, True))
     return specs
 
 
 def write_run_files(
-    scenario: Scenario, out_dir: Path, specs_for: Callable[[Path], list[NodeSpec]]
+    scenario: Scenario | FormationScenario,
+    out_dir: Path,
+    specs_for: Callable[[Path], list[NodeSpec]],
 ) -> tuple[list[NodeSpec], Path]:
     """Write what a run runs with: ``scenario.yaml`` (as authored, overrides applied),
     ``world.yaml`` (the sim's world) and ``params.yaml`` (a ``ros__parameters`` section per node).
@@ -291,7 +409,10 @@ def write_run_files(
     world_file = out_dir / 'world.yaml'
     specs = specs_for(world_file)
     if any(s.executable == 'sim' for s in specs):
-        _write_yaml(world_file, sim_world(scenario, placements(scenario)))
+        if isinstance(scenario, FormationScenario):
+            _write_yaml(world_file, scenario.world())
+        else:
+            _write_yaml(world_file, sim_world(scenario, placements(scenario)))
     params = {s.fqn(): {'ros__parameters': dict(s.parameters)} for s in specs}
     path = out_dir / 'params.yaml'
     _write_yaml(path, params)

@@ -7,6 +7,11 @@ faults on ``/diagnostics`` (the hw node's statuses), all at about 10 Hz; it tell
 is ready and starts the trajectory (``/coordinator/start``). It subscribes to no high-rate topic
 (commands, wrenches, object states): the metrics come from the bag once the graph has stopped
 (:func:`mmr_bringup.report_data.run_metrics`).
+
+A formation run (thesis Ch. 3) has no coordinator: the virtual leader plays its part, with the
+same status message on ``/leader/status`` (phase, its time since the start, ``finished`` after
+the scenario's duration) and ``/leader/start``; the followers are the robots, seen once their
+commands have a publisher.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from mmr_control.formation_config import FormationScenario
 from mmr_control.scenario import Scenario
 from mmr_msgs.msg import CoordinatorStatus, SimStatus
 from mmr_ros import qos
@@ -30,10 +36,13 @@ RECORDER_NODE = 'recorder'
 class RunMonitor(Node):
     """Subscribes to a run's status topics and keeps what supervising the run needs."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario | FormationScenario) -> None:
         super().__init__('mmr_run_monitor')
         self.scenario = scenario
-        self.robots = scenario.robot_names
+        self.formation = isinstance(scenario, FormationScenario)
+        self.robots = tuple(scenario.follower_names if self.formation else scenario.robot_names)
+        #: The node that plays the coordinator's part: its status topic and start service.
+        self.head = '/leader' if self.formation else '/coordinator'
         self.phase = 'waiting'
         self.coordinator_errors: list[str] = []
         #: Scenario time since the start of the trajectory, from /coordinator/status [s].
@@ -47,11 +56,11 @@ class RunMonitor(Node):
         self._last_elapsed = float('-inf')
         #: First ERROR status a backend reported on /diagnostics, as "name: message".
         self.backend_error: str | None = None
-        self._start_client = self.create_client(Trigger, '/coordinator/start')
+        self._start_client = self.create_client(Trigger, f'{self.head}/start')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos.STATUS)
         self.create_subscription(SimStatus, '/sim/status', self._on_sim, qos.STATUS)
         self.create_subscription(
-            CoordinatorStatus, '/coordinator/status', self._on_coord, qos.STATUS
+            CoordinatorStatus, f'{self.head}/status', self._on_coord, qos.STATUS
         )
 
     # -- start ------------------------------------------------------------------------------------
@@ -63,6 +72,8 @@ class RunMonitor(Node):
     def graph_ready(self) -> bool:
         """Every robot is up, the recorder listens to every topic the metrics are computed from,
         and every controller and the backend to the topics they are driven by."""
+        if self.formation:
+            return self._formation_ready()
         if sorted(self.robots_seen) != sorted(self.robots):
             return False
         topics = ['/object/reference', '/object/state']
@@ -90,8 +101,33 @@ class RunMonitor(Node):
         # Endpoint matching follows graph discovery closely; leave it a moment.
         return time.monotonic() - self._ready_since > 0.5
 
+    def _formation_ready(self) -> bool:
+        """Formation: every follower commands its robot and hears the leader, the sim hears
+        the commands, and the recorder listens to every topic the metrics are computed from."""
+        self.robots_seen = [
+            r for r in self.robots if self.count_publishers(f'/{r}/effort_command') > 0
+        ]
+        if self.count_publishers('/leader/odom') == 0 or len(self.robots_seen) < len(self.robots):
+            return False
+        topics = ['/leader/odom', '/leader/status', '/sim/status']
+        for r in self.robots:
+            topics += [f'/{r}/odom', f'/{r}/joint_states', f'/{r}/effort_command']
+        if any(self.count_publishers(t) == 0 for t in topics):
+            return False
+        if not all(self._recorded(t) for t in topics):
+            return False
+        # The followers and the recorder hear the leader; the sim and the recorder each command.
+        if self.count_subscribers('/leader/odom') < len(self.robots) + 1:
+            return False
+        if any(self.count_subscribers(f'/{r}/effort_command') < 2 for r in self.robots):
+            return False
+        if self._ready_since is None:
+            self._ready_since = time.monotonic()
+        return time.monotonic() - self._ready_since > 0.5
+
     def request_start(self):
-        """Call the coordinator's ``~/start``; returns the future of the response."""
+        """Call the coordinator's (formation: the leader's) ``~/start``; returns the future of
+        the response."""
         return self._start_client.call_async(Trigger.Request())
 
     # -- callbacks --------------------------------------------------------------------------------
@@ -109,7 +145,8 @@ class RunMonitor(Node):
         self._last_elapsed = max(self._last_elapsed, m.elapsed)
         self.phase = m.phase
         self.elapsed = m.elapsed
-        self.robots_seen = list(m.robots_seen)
+        if not self.formation:  # the leader does not hear the followers
+            self.robots_seen = list(m.robots_seen)
         if m.errors:
             self.coordinator_errors = list(m.errors)
 

@@ -72,7 +72,9 @@ DEFAULT_CHUNK_SIZE = 1 << 20
 DEFAULT_FLUSH_PERIOD = 0.5
 
 #: The default mmr topic set (docs/topics.md) as one anchored regular expression.
-MMR_TOPIC_REGEX = r'^/(clock|diagnostics|sim/status|coordinator/status|object/.+|mmr[0-9]+/.+)$'
+MMR_TOPIC_REGEX = (
+    r'^/(clock|diagnostics|sim/status|coordinator/status|object/.+|leader/.+|mmr[0-9]+/.+)$'
+)
 _MMR_TOPIC_RE = re.compile(MMR_TOPIC_REGEX)
 
 #: rosbag2's encoding of an infinite QoS duration (rmw's RMW_DURATION_INFINITE, sec/nsec split).

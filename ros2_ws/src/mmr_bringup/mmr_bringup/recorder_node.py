@@ -62,7 +62,7 @@ class RecorderNode(Node):
             'topics': (
                 [],
                 'topics to record (absolute names); empty = every mmr topic: /clock, /object/*, '
-                '/mmr<i>/*, /sim/status, /coordinator/status, /diagnostics',
+                '/mmr<i>/*, /leader/* (formation), /sim/status, /coordinator/status, /diagnostics',
             ),
             'storage': ('mcap', f'rosbag2 storage plugin, one of {list(STORAGES)}'),
             'max_chunk_size': (

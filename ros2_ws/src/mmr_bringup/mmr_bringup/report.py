@@ -6,7 +6,9 @@
 Each input is a run folder of ``mmr run --out DIR`` (its ``bag/`` and ``scenario.yaml``) or a
 bag directory. The data come from the bag (:mod:`mmr_bringup.report_data`);
 several runs are overlaid in the object-level figures (e.g. VDC against computed torque, as the
-thesis's Fig. 4.15). No rclpy: the report is a pure function of files (docs/report.md).
+thesis's Fig. 4.15). Formation runs (thesis Ch. 3, their run folders) get their own figures,
+Figs. 3.5–3.8, and metrics table (:mod:`mmr_bringup.formation_report`); one report holds runs of
+one kind. No rclpy: the report is a pure function of files (docs/report.md).
 """
 
 from __future__ import annotations
@@ -625,6 +627,13 @@ def build_report(
     progress = progress or stderr_progress()
     runs = [read_run(p, progress) for p in inputs]
     _unique_labels(runs)
+    from mmr_bringup.formation_report import FormationRun
+
+    kinds = {isinstance(r, FormationRun) for r in runs}
+    if len(kinds) > 1:
+        raise ReportError('formation and transport runs cannot share one report: give one kind')
+    if True in kinds:
+        return _formation_report(runs, Path(out), [str(p) for p in inputs], progress)
     metrics = [run_metrics(r, settle) for r in runs]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -666,6 +675,58 @@ def build_report(
             progress(f'figure {k + 1}/{len(jobs)} {out / fig.file}')
             figures.append(fig)
     md = write_markdown(out, runs, metrics, figures, [str(p) for p in inputs], settle)
+    progress(f'wrote {md}')
+    return ReportResult(out, md, figures, metrics)
+
+
+def _formation_report(
+    runs: Sequence[Any], out: Path, inputs: Sequence[str], progress: Callable[[str], None]
+) -> ReportResult:
+    """The report of formation runs: Figs. 3.5–3.8 per run and the formation metrics table."""
+    from mmr_bringup.formation_report import formation_figures, formation_metrics_table
+
+    metrics = [run_metrics(r) for r in runs]
+    out.mkdir(parents=True, exist_ok=True)
+    figures: list[Figure] = []
+    for run in runs:
+        for file, caption in formation_figures(run, out):
+            progress(f'figure {out / file}')
+            figures.append(Figure(file, caption))
+    lines = [
+        '# mmr run report (formation, thesis Ch. 3)',
+        '',
+        f'Generated {datetime.now().isoformat(timespec="seconds")} by '
+        f'`mmr report {" ".join(inputs)}`.',
+        '',
+        '## Metrics (from the bags)',
+        '',
+        formation_metrics_table([r.label for r in runs], metrics),
+        '',
+        'Definitions (docs/formation.md): l and ψ of each follower from the recorded odometries '
+        'of the leader and the follower by (3.16)–(3.17), against the ranges of its current '
+        'phase; time to enter its region, the fraction of the samples after it inside; '
+        'corridor figures over its path through the corridor; distances between the platform '
+        'frames, clearances between the 0.40 × 0.325 m footprints (the leader included) and to '
+        'the walls. The same function on the same bag gives the run\'s metrics.json '
+        '(`mmr_bringup.formation_report.formation_run_metrics`).',
+        '',
+        '## Figures',
+        '',
+    ]
+    lines += [f'- [`{f.file}`]({f.file}): {f.caption}' for f in figures] + ['']
+    for f in figures:
+        lines += [f'![{f.file}]({f.file})', '']
+    lines += ['## Inputs', '']
+    for i, run in enumerate(runs):
+        n = sum(run.counts.values())
+        last = f'{run.t[-1]:.3f}' if run.t.size else '0'
+        lines.append(
+            f'- run {i + 1} ({run.label}): bag `{run.bag}` ({n} messages read on '
+            f'{len(run.counts)} topics; {run.t.size} leader samples over {last} s); scenario '
+            f'`{run.run_dir / "scenario.yaml"}`.'
+        )
+    md = out / 'report.md'
+    md.write_text('\n'.join(lines) + '\n', encoding='utf-8')
     progress(f'wrote {md}')
     return ReportResult(out, md, figures, metrics)
 

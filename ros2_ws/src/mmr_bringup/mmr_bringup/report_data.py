@@ -18,6 +18,11 @@ functions on the same bag, so the two are equal.
 
 Duplicate stamps on one topic (the sim publishes its state before the trajectory starts, all at
 stamp 0): the last message of a stamp is kept.
+
+A formation run (``kind: formation`` in the ``scenario.yaml`` beside the bag) is read by
+:func:`mmr_bringup.formation_report.read_formation_run` instead, and its metrics are
+:func:`mmr_bringup.formation_report.formation_run_metrics`: ``read_run`` and ``run_metrics``
+dispatch on the kind, so ``metrics.json`` is ``run_metrics(read_run(bag))`` for both.
 """
 
 from __future__ import annotations
@@ -287,6 +292,22 @@ def _load_scenario(run_dir: Path | None) -> Scenario | None:
         raise ReportError(f'{run_dir / "scenario.yaml"}: {exc}') from None
 
 
+def _load_formation(run_dir: Path | None):
+    """The run's FormationScenario if its ``scenario.yaml`` is of the formation kind, else None."""
+    if run_dir is None or not (run_dir / 'scenario.yaml').is_file():
+        return None
+    from mmr_bringup.scenarios import scenario_kind
+    from mmr_control.formation_config import FormationConfigError, FormationScenario
+
+    path = run_dir / 'scenario.yaml'
+    try:
+        if scenario_kind(path) != 'formation':
+            return None
+        return FormationScenario.load(path)
+    except (FormationConfigError, ValueError) as exc:
+        raise ReportError(f'{path}: {exc}') from None
+
+
 def _last_named(series: list[tuple[int, Any, Any]]) -> list[str]:
     names: list[str] = []
     for _, _, n in series:
@@ -339,6 +360,11 @@ def read_run(
 
     bag, beside = find_bag(path)
     run_dir = Path(run_dir) if run_dir is not None else beside
+    formation = _load_formation(run_dir)
+    if formation is not None:
+        from mmr_bringup.formation_report import read_formation_run
+
+        return read_formation_run(bag, run_dir, formation, progress)
     scenario = _load_scenario(run_dir)
     started = time.monotonic()
     ref: dict[int, tuple] = {}
@@ -566,7 +592,15 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
         of the object reference and state, paired samples, first and last paired stamp [s]);
         ``scenario``, ``law``, ``robots``. A run shorter than ``settle`` (or without a paired
         sample) has NaN for every figure that needs the samples after it, never an error.
+
+        A formation run (:class:`mmr_bringup.formation_report.FormationRun`) gives
+        :func:`~mmr_bringup.formation_report.formation_run_metrics` (no settling time: the
+        time to enter the region is one of its figures).
     """
+    from mmr_bringup.formation_report import FormationRun, formation_run_metrics
+
+    if isinstance(data, FormationRun):
+        return formation_run_metrics(data)
     out: dict[str, Any] = tracking_metrics(
         data.t, data.p_des, data.p_act, data.R_des, data.R_act, settle=settle
     )

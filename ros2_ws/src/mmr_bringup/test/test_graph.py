@@ -2,6 +2,7 @@
 """The graph of a run, as data: the scenario resolved once into every node's parameters."""
 
 import ast
+import dataclasses
 import math
 import pathlib
 
@@ -18,6 +19,7 @@ from mmr_bringup.graph import (
     sim_world,
     write_run_files,
 )
+from mmr_bringup.scenarios import load_scenario
 from mmr_control.model import MMRModel
 from mmr_control.node_config import VALIDATORS, gain_specs, node_spec
 from mmr_control.scenario import Scenario
@@ -168,10 +170,85 @@ def test_launch_file_builds_the_graph_from_the_same_functions():
 def test_no_node_reads_the_scenario():
     """The nodes run from their parameters alone: none loads a scenario or is given its file."""
     nodes = [p for p in SRC.glob('*/*/*.py') if p.stem.endswith('_node')]
-    transport = {'sim_node', 'hw_node', 'coordinator_node', 'controller_node', 'recorder_node'}
-    assert transport <= {p.stem for p in nodes}
-    nodes = [p for p in nodes if p.stem in transport]
+    graph = {'sim_node', 'hw_node', 'coordinator_node', 'controller_node', 'recorder_node'}
+    graph |= {'formation_leader_node', 'formation_follower_node'}
+    assert graph <= {p.stem for p in nodes}
+    nodes = [p for p in nodes if p.stem in graph]
     for p in nodes:
         text = p.read_text()
-        for word in ('Scenario', 'scenario_file', 'mmr_control.scenario'):
+        for word in (
+            'Scenario',
+            'scenario_file',
+            'mmr_control.scenario',
+            'formation_config',
+            'config_file',
+        ):
+            if word == 'config_file' and p.stem == 'hw_node':
+                continue  # the hardware YAML (ports, ids), not a scenario
             assert word not in text, f'{p.relative_to(SRC)} mentions {word}'
+
+
+def _formation_specs(tmp_path, **kw):
+    sc = load_scenario(scenario_path('formation_corridor'), **kw)
+    specs, params_file = write_run_files(
+        sc, tmp_path, lambda w: node_specs(sc, bag=tmp_path / 'bag', world_file=w)
+    )
+    return sc, specs, params_file
+
+
+def test_formation_graph_is_resolved_once(tmp_path):
+    sc, specs, params_file = _formation_specs(tmp_path, duration=12.0)
+    assert [s.label() for s in specs] == [
+        'sim',
+        'leader/leader',
+        'mmr1/follower',
+        'mmr2/follower',
+        'recorder',
+    ]
+    sim, leader, f1, f2 = (s.parameters for s in specs[:4])
+    assert sim['robots'] == 2 and sim['mode'] == 'lockstep' and sim['params'] == 'mob_ets'
+    assert leader['duration'] == 12.0 and leader['trajectory.end'] == [10.0, 2.0, 0.0]
+    assert f1['robot'] == 'mmr1' and f1['trigger'] == 'lockstep'
+    # corridor mmr1 (formation_corridor.yaml): 4 phases of [l_min, l_max, psi_min, psi_max].
+    assert f1['ranges'][:8] == [1.2, 1.4, 3.8, 4.0, 1.0, 1.2, 3.09, 3.19]
+    assert f1['switch_x'] == [4.4, 8.8, 9.4] and f2['switch_x'] == [3.6, 9.6]
+    assert f2['platform.tau_max'] == 0.6 and f2['platform.theta_scale'] == 0.8
+    data = yaml.safe_load(params_file.read_text())
+    assert list(data) == ['/sim', '/leader/leader', '/mmr1/follower', '/mmr2/follower', '/recorder']
+    assert data['/mmr2/follower']['ros__parameters'] == f2
+    # The sim's world: the followers at their starts, arms held, no object.
+    world = yaml.safe_load((tmp_path / 'world.yaml').read_text())
+    assert world == sc.world() and 'object' not in world
+    # scenario.yaml reloads to the same scenario, the duration override baked in.
+    assert load_scenario(tmp_path / 'scenario.yaml') == dataclasses.replace(sc, path=str(
+        tmp_path / 'scenario.yaml'))  # fmt: skip
+
+
+def test_every_formation_parameter_is_declared_and_valid(tmp_path):
+    for name in ('formation_sinusoid', 'formation_corridor'):
+        sc = load_scenario(scenario_path(name))
+        for spec in node_specs(sc, world_file=tmp_path / 'w.yaml'):
+            if spec.executable == 'sim':
+                declared = load_spec(SIM_SPEC, 'sim')
+            elif spec.executable in ('leader', 'follower'):
+                declared = node_spec(spec.executable)
+            else:
+                continue
+            extra = sorted(set(spec.parameters) - set(declared) - {'use_sim_time'})
+            assert not extra, f'{spec.label()}: parameters it does not declare: {extra}'
+            for pname, value in spec.parameters.items():
+                if pname in declared:
+                    why = check_value(declared[pname], value, VALIDATORS)
+                    assert why is None, f'{spec.label()}: {why}'
+            given = set(spec.parameters)
+            if spec.executable in ('leader', 'follower'):
+                # Fully resolved: every declared parameter is written, defaults included.
+                assert given >= set(declared), sorted(set(declared) - given)
+
+
+def test_formation_graph_runs_in_the_sim_only(tmp_path):
+    sc = load_scenario(scenario_path('formation_sinusoid'))
+    with pytest.raises(ValueError, match='sim only'):
+        node_specs(sc, backend='hw')
+    with pytest.raises(ValueError, match='takes no law'):
+        load_scenario(scenario_path('formation_sinusoid'), law='vdc')

@@ -1,9 +1,14 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Formation scenario files (``config/formation_*.yaml``, Ch. 3.5): load and validate, pure.
+"""Formation scenario files (``kind: formation``, Ch. 3.5): load and validate, pure.
+
+The shipped ones are ``mmr_bringup/scenarios/formation_*.yaml`` (``mmr list``).
 
 Schema (every key required unless marked optional; unknown keys are errors)::
 
-    name: ch3_sinusoid
+    kind: formation                  # the scenario kind (mmr_bringup.scenarios)
+    name: formation_sinusoid       # = the file name
+    description: "..."               # optional: one line for `mmr list`
+    thesis: "Ch. 3.5, Figs. 3.5-3.6" # optional: the thesis section it reproduces
     params: mob_ets                  # mmr_description parameter set of the followers
     control_period: 0.005            # [s] (Ch. 3.5: 5 ms)
     duration: 45.0                   # [s] sim time of a run
@@ -26,7 +31,7 @@ Schema (every key required unless marked optional; unknown keys are errors)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -97,6 +102,11 @@ class FormationScenario:
     followers: tuple[FollowerConfig, ...]
     corridor: dict | None
     path: str = ''
+    description: str = ''
+    thesis: str = ''
+
+    #: The scenario kind of this class (``kind`` key of the file).
+    kind = 'formation'
 
     @property
     def follower_names(self) -> list[str]:
@@ -132,9 +142,56 @@ class FormationScenario:
             ],
         }
 
+    def to_dict(self) -> dict:
+        """The scenario as a mapping that :meth:`from_dict` reads back to an equal one."""
+        out: dict = {'kind': 'formation', 'name': self.name}
+        if self.description:
+            out['description'] = self.description
+        if self.thesis:
+            out['thesis'] = self.thesis
+        leader = {
+            'start': list(self.leader_start),
+            'end': list(self.leader_end),
+            'duration': self.leader_duration,
+            'periods': self.leader_periods,
+        }
+        if self.leader_gains:
+            leader['gains'] = dict(self.leader_gains)
+        out.update(
+            {
+                'params': self.params,
+                'control_period': self.control_period,
+                'duration': self.duration,
+                'leader': leader,
+                'formation': {
+                    k: (list(v) if isinstance(v, tuple) else v)
+                    for k, v in asdict(self.formation).items()
+                },
+                'platform': {**asdict(self.platform), 'theta_scale': self.theta_scale},
+                'arm': {'q_hold': list(self.q_hold), 'bandwidth': self.arm_bandwidth},
+                'followers': [
+                    {
+                        'name': f.name,
+                        'start': list(f.start),
+                        'ranges': [
+                            [r.l_min, r.l_max, r.psi_min, r.psi_max] for r in f.schedule.ranges
+                        ],
+                        'switch_x': list(f.schedule.until_x),
+                    }
+                    for f in self.followers
+                ],
+            }
+        )
+        if self.corridor is not None:
+            out['corridor'] = {k: list(v) for k, v in self.corridor.items()}
+        return out
+
     @classmethod
     def from_dict(cls, d: dict, path: str = '') -> FormationScenario:
         top = {
+            'kind',
+            'description',
+            'thesis',
             'name',
             'params',
             'control_period',
@@ -146,7 +203,9 @@ class FormationScenario:
             'followers',
             'corridor',
         }
-        _keys(d, top, top - {'platform', 'corridor'}, 'scenario')
+        _keys(d, top, top - {'platform', 'corridor', 'kind', 'description', 'thesis'}, 'scenario')
+        if d.get('kind', 'formation') != 'formation':
+            raise FormationConfigError(f'kind: {d["kind"]!r} is not a formation scenario')
         if d['params'] not in ('thesis_sim', 'mob_ets'):
             raise FormationConfigError(f'params: unknown parameter set {d["params"]!r}')
         dt = float(d['control_period'])
@@ -222,6 +281,8 @@ class FormationScenario:
             followers=tuple(followers),
             corridor=corridor,
             path=path,
+            description=str(d.get('description', '')),
+            thesis=str(d.get('thesis', '')),
         )
         try:
             out.trajectory()

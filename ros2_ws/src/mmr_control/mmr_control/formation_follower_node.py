@@ -12,26 +12,36 @@ all actuated joints every control period:
   ``computeGeneralizedGravity``), critically damped at ``arm.bandwidth`` on each joint's
   inertia — Ch. 3 drives mobile platforms only.
 
-The ranges follow the scenario's schedule on the leader's x (the corridor switch of
-(3.40)/(3.41)). Trigger ``lockstep`` (default): the law runs once per period k as soon as the
+The ranges follow a schedule on the leader's x (``ranges``, ``switch_x``: the corridor switch
+of (3.40)/(3.41)). Trigger ``lockstep`` (default): the law runs once per period k as soon as the
 joint state, odometry and leader odometry stamped t_k have all arrived; the command carries
 ``step = k``. ``timer``: on a timer with the latest inputs.
+
+Parameters: ``follower_params.yaml`` beside this file (a run's bringup writes them into
+``DIR/params.yaml``); a bad value exits 1 with one line ``follower: parameter …``.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from mmr_control.formation import kinematic_control, rate_limit
-from mmr_control.formation_config import FormationConfigError, FormationScenario
+from mmr_control.formation import (
+    FormationGains,
+    FormationRanges,
+    RangeSchedule,
+    kinematic_control,
+    rate_limit,
+)
 from mmr_control.inbox import PeriodInbox
 from mmr_control.model import MMRModel
-from mmr_control.platform_vdc import PlatformVDC
+from mmr_control.node_config import VALIDATORS
+from mmr_control.platform_vdc import PlatformGains, PlatformVDC
 from mmr_description import ACTUATED_JOINTS
 from mmr_msgs.msg import JointEffortCommand
 from mmr_ros import qos
@@ -43,8 +53,10 @@ from mmr_ros.conversions import (
     yaw_of_quaternion,
 )
 from mmr_ros.node_main import spin_node
+from mmr_ros.param_spec import load_spec
+from mmr_ros.params import declare
 
-TRIGGERS = ('lockstep', 'timer')
+SPEC = Path(__file__).with_name('follower_params.yaml')
 
 
 def _pose_of(od: Odometry) -> np.ndarray:
@@ -57,25 +69,45 @@ class FollowerLaw:
 
     Parameters
     ----------
-    sc : FormationScenario
-    name : str
-        The follower's name in the scenario.
+    params : str
+        mmr_description parameter set of the robot.
+    schedule : RangeSchedule
+        The follower's ranges (3.24) per phase of the leader's x.
+    formation : FormationGains
+        Gains and limits of (3.25)–(3.26).
+    platform : PlatformGains
+        Gains of (3.34)–(3.38).
+    theta_scale : float
+        Initial estimates as a fraction of the URDF values [-].
+    q_hold : (4,) array
+        Arm angles held still [rad].
+    arm_bandwidth : float
+        Bandwidth of the arm's joint PD [rad/s].
     """
 
-    def __init__(self, sc: FormationScenario, name: str) -> None:
-        self.sc = sc
-        self.cfg = sc.follower(name)
-        self.mmr = MMRModel.from_parameter_set(sc.params)
-        self.vdc = PlatformVDC.from_model(self.mmr, sc.q_hold, sc.platform, sc.theta_scale)
-        self.q_hold = np.asarray(sc.q_hold)
+    def __init__(
+        self,
+        params: str,
+        schedule: RangeSchedule,
+        formation: FormationGains,
+        platform: PlatformGains,
+        theta_scale: float,
+        q_hold,
+        arm_bandwidth: float,
+    ) -> None:
+        self.schedule = schedule
+        self.formation = formation
+        self.mmr = MMRModel.from_parameter_set(params)
+        self.vdc = PlatformVDC.from_model(self.mmr, tuple(q_hold), platform, theta_scale)
+        self.q_hold = np.asarray(q_hold, dtype=float)
         # Joint PD of the held arm, critically damped per joint on the diagonal of the joint-space
         # inertia at q_hold: kp = M_jj ω², kd = 2 M_jj ω (the wrist's 3e-5 kg·m² needs this).
         qfull = self.mmr.configuration(np.zeros(3), np.concatenate([np.zeros(2), self.q_hold]))
         M = pin.crba(self.mmr.model, self.mmr.data, qfull)
         idx = self.mmr.actuated_v_indices[2:]
         m_jj = np.diag(M)[idx]
-        self.kp = m_jj * sc.arm_bandwidth**2
-        self.kd = 2.0 * m_jj * sc.arm_bandwidth
+        self.kp = m_jj * arm_bandwidth**2
+        self.kd = 2.0 * m_jj * arm_bandwidth
         self._qd_d_prev: np.ndarray | None = None
         self._u_prev = np.zeros(2)
         self.info: dict = {}
@@ -90,9 +122,9 @@ class FollowerLaw:
         P_l : (3,) leader pose; u_l : (2,) leader [v [m/s], w [rad/s]]
         dt : control period [s]
         """
-        ranges = self.cfg.schedule.at(float(P_l[0]))
-        u_f, info = kinematic_control(P_l, u_l, P_f, ranges, self.sc.formation)  # (3.25)
-        u_f = rate_limit(self._u_prev, u_f, self.sc.formation.accel_limit, dt)
+        ranges = self.schedule.at(float(P_l[0]))
+        u_f, info = kinematic_control(P_l, u_l, P_f, ranges, self.formation)  # (3.25)
+        u_f = rate_limit(self._u_prev, u_f, self.formation.accel_limit, dt)
         self._u_prev = u_f
         qd_d = self.mmr.unicycle_to_wheel_rates(u_f)  # (3.2)
         if self._qd_d_prev is None:
@@ -110,7 +142,7 @@ class FollowerLaw:
             self.kp * (self.q_hold - q[2:]) - self.kd * qd[2:] + g[self.mmr.actuated_v_indices[2:]]
         )
         info['u_f'] = u_f
-        info['phase'] = self.cfg.schedule.phase(float(P_l[0]))
+        info['phase'] = self.schedule.phase(float(P_l[0]))
         self.info = info
         return tau
 
@@ -120,43 +152,57 @@ class FollowerNode(Node):
 
     def __init__(self) -> None:
         super().__init__('follower')
-        for name, default, desc in (
-            ('config_file', '', 'formation scenario YAML (config/formation_*.yaml)'),
-            ('robot', '', 'follower name in the scenario, e.g. mmr1 (default: the namespace)'),
-            ('trigger', 'lockstep', f'when the law runs: {" | ".join(TRIGGERS)}'),
-            ('leader_topic', '/leader/odom', "the leader's odometry topic"),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        path = self.get_parameter('config_file').value
-        if not path:
-            raise ValueError('parameter config_file: required (the formation scenario YAML)')
+        p = declare(self, load_spec(SPEC, 'follower'), VALIDATORS)
+        robot = p['robot'] or self.get_namespace().strip('/')
+        self.period = p['control_period']
+        if not p['arm.bandwidth'] < 0.5 / self.period:
+            raise ValueError(
+                f'parameter arm.bandwidth: {p["arm.bandwidth"]} must be below '
+                f'{0.5 / self.period:g} rad/s at this control period'
+            )
+        r = p['ranges']
         try:
-            self.sc = FormationScenario.load(path)
-        except FormationConfigError as e:
-            raise ValueError(f'parameter config_file: {e}') from None
-        robot = self.get_parameter('robot').value or self.get_namespace().strip('/')
+            schedule = RangeSchedule(
+                tuple(FormationRanges(*r[i : i + 4]) for i in range(0, len(r), 4)),
+                tuple(p['switch_x']),
+            )
+        except ValueError as e:
+            raise ValueError(f'parameter ranges: {e}') from None
+        fo = {k.split('.', 1)[1]: v for k, v in p.items() if k.startswith('formation.')}
         try:
-            self.law = FollowerLaw(self.sc, robot)
-        except FormationConfigError as e:
-            raise ValueError(f'parameter robot: {e}') from None
-        self.trigger = self.get_parameter('trigger').value
-        if self.trigger not in TRIGGERS:
-            raise ValueError(f'parameter trigger: {self.trigger!r} is not one of {TRIGGERS}')
-        self.period = self.sc.control_period
+            formation = FormationGains(
+                **{k: (tuple(v) if isinstance(v, list) else v) for k, v in fo.items()}
+            )
+        except ValueError as e:
+            raise ValueError(f'parameter formation.*: {e}') from None
+        pl = {k.split('.', 1)[1]: v for k, v in p.items() if k.startswith('platform.')}
+        theta_scale = pl.pop('theta_scale')
+        try:
+            platform = PlatformGains(**pl)
+        except ValueError as e:
+            raise ValueError(f'parameter platform.*: {e}') from None
+        self.law = FollowerLaw(
+            p['params'],
+            schedule,
+            formation,
+            platform,
+            theta_scale,
+            p['arm.q_hold'],
+            p['arm.bandwidth'],
+        )
+        self.trigger = p['trigger']
         self.period_ns = int(round(self.period * 1e9))
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
         self._inbox = PeriodInbox(('joint_states', 'odom', 'leader'), self.period_ns)
         self._pub = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
-        self.create_subscription(
-            Odometry, self.get_parameter('leader_topic').value, self._on_leader, qos.STATE
-        )
+        self.create_subscription(Odometry, p['leader_topic'], self._on_leader, qos.STATE)
         if self.trigger == 'timer':
             self.create_timer(self.period, self._on_timer)
         self.get_logger().info(
-            f'follower {robot} of {self.sc.name}: {self.sc.params}, period {self.period} s, '
-            f'trigger {self.trigger}'
+            f'follower {robot}: {p["params"]}, {len(schedule.ranges)} phase(s), period '
+            f'{self.period} s, trigger {self.trigger}'
         )
 
     def _on_js(self, m: JointState) -> None:

@@ -2,47 +2,64 @@
 """Node ``leader``: the virtual leader of Ch. 3 (a dynamic model of the robot on a trajectory).
 
 It integrates :class:`mmr_control.formation.VirtualLeader` (the reduced dynamics (3.13) of a
-Mob_ETS platform with its arm held, driven by a tracking law along the scenario's
-:class:`~mmr_control.formation.LeaderTrajectory`) and publishes its state on ``/leader/odom``
-exactly like a robot's ``odom`` (nav_msgs/Odometry, ``frame_id = world``, ``child_frame_id =
-leader/base_link``, pose of the platform frame, twist in the platform frame, QoS
-``qos.STATE``): the followers cannot tell it from a real leader.
+Mob_ETS platform with its arm held, driven by a tracking law along the
+:class:`~mmr_control.formation.LeaderTrajectory` of its ``trajectory.*`` parameters) and publishes
+its state on ``/leader/odom`` exactly like a robot's ``odom`` (nav_msgs/Odometry, ``frame_id =
+world``, ``child_frame_id = leader/base_link``, pose of the platform frame, twist in the platform
+frame, QoS ``qos.STATE``): the followers cannot tell it from a real leader.
+
+Parameters: ``leader_params.yaml`` beside this file (a run's bringup writes them into
+``DIR/params.yaml``); a bad value exits 1 with one line ``leader: parameter …``.
 
 Timing: under the sim's lockstep each ``/clock`` tick t_k = k·period advances the model to t_k
 (deterministic: the state at step k depends on k only) and publishes the state stamped t_k and,
 with ``lookahead`` = 1, also the state of t_{k+1}: the leader does not depend on the
 followers, so its next state is known one period early and the followers need not wait for
 this hop when the sim publishes step k+1 (they pair messages by stamp). A re-published tick
-re-sends the same states. ``trigger: timer`` runs on a timer of the period
-instead (wall or sim time).
+re-sends the same states. ``trigger: timer`` runs on a timer of the period instead (wall or sim
+time).
+
+Status (the part the coordinator plays in a transport run): ``status`` (``/leader/status``,
+``mmr_msgs/CoordinatorStatus``, every ``status_period`` of wall time) with the phase ``waiting``
+(``auto_start`` false, until ``start`` (``/leader/start``, std_srvs/Trigger) is called: nothing
+is published and the lockstep sim holds step 0), ``running``, then ``finished`` once the
+leader's time reaches ``duration``; ``elapsed`` is the leader's time t_k since step 0 [s].
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import rclpy.clock
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 
-from mmr_control.formation import VirtualLeader
-from mmr_control.formation_config import FormationConfigError, FormationScenario
+from mmr_control.formation import LeaderTrajectory, VirtualLeader
 from mmr_control.model import MMRModel
+from mmr_control.node_config import VALIDATORS
 from mmr_control.platform_vdc import composite_platform_params
+from mmr_msgs.msg import CoordinatorStatus
 from mmr_ros import qos
 from mmr_ros.conversions import set_stamp_ns
 from mmr_ros.node_main import spin_node
+from mmr_ros.param_spec import load_spec
+from mmr_ros.params import declare
 
-TRIGGERS = ('clock', 'timer')
+SPEC = Path(__file__).with_name('leader_params.yaml')
 
 
-def make_leader(sc: FormationScenario) -> VirtualLeader:
-    """The virtual leader of a scenario: the followers' robot (arm held) as its dynamic model."""
+def make_leader(
+    params: str, q_hold, trajectory: LeaderTrajectory, gains: dict | None = None
+) -> VirtualLeader:
+    """The virtual leader: the followers' robot (parameter set ``params``, arm held at
+    ``q_hold`` [rad]) as its dynamic model, on ``trajectory``."""
     from mmr_description import WHEEL_JOINTS
 
-    mmr = MMRModel.from_parameter_set(sc.params)
-    body = composite_platform_params(mmr, sc.q_hold)
+    mmr = MMRModel.from_parameter_set(params)
+    body = composite_platform_params(mmr, q_hold)
     m, izz, mcx = body.mass, body.izz, body.mcx
     Jw = 0.0
     for name in WHEEL_JOINTS:
@@ -51,14 +68,14 @@ def make_leader(sc: FormationScenario) -> VirtualLeader:
         izz += inertia.mass * mmr.half_track**2
         Jw = max(Jw, float(inertia.inertia[2, 2]))
     return VirtualLeader(
-        sc.trajectory(),
+        trajectory,
         mass=m,
         inertia=izz,
         com_x=mcx / m,
         wheel_radius=mmr.wheel_radius,
         half_track=mmr.half_track,
         wheel_inertia=Jw,
-        gains=sc.leader_gains,
+        gains=gains,
     )
 
 
@@ -67,41 +84,63 @@ class LeaderNode(Node):
 
     def __init__(self) -> None:
         super().__init__('leader')
-        for name, default, desc in (
-            ('config_file', '', 'formation scenario YAML (config/formation_*.yaml)'),
-            ('trigger', 'clock', f'when the model advances: {" | ".join(TRIGGERS)}'),
-            ('frame_prefix', 'leader', 'child_frame_id is <frame_prefix>/base_link'),
-            ('lookahead', 1, 'clock trigger: also publish the state this many periods ahead'),
-        ):
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        path = self.get_parameter('config_file').value
-        if not path:
-            raise ValueError('parameter config_file: required (the formation scenario YAML)')
+        p = declare(self, load_spec(SPEC, 'leader'), VALIDATORS)
         try:
-            self.sc = FormationScenario.load(path)
-        except FormationConfigError as e:
-            raise ValueError(f'parameter config_file: {e}') from None
-        self.trigger = self.get_parameter('trigger').value
-        if self.trigger not in TRIGGERS:
-            raise ValueError(f'parameter trigger: {self.trigger!r} is not one of {TRIGGERS}')
-        self.child = f'{self.get_parameter("frame_prefix").value}/base_link'
-        self.lookahead = int(self.get_parameter('lookahead').value)
-        if self.lookahead not in (0, 1):
-            raise ValueError(f'parameter lookahead: must be 0 or 1, got {self.lookahead}')
+            trajectory = LeaderTrajectory(
+                tuple(p['trajectory.start']),
+                tuple(p['trajectory.end']),
+                p['trajectory.duration'],
+                p['trajectory.periods'],
+            )
+        except ValueError as e:
+            raise ValueError(f'parameter trajectory.*: {e}') from None
+        self.trigger = p['trigger']
+        self.child = f'{p["frame_prefix"]}/base_link'
+        self.lookahead = int(p['lookahead'])
+        self.scenario = p['scenario_name']
         self._states: dict[int, tuple] = {}
-        self.period = self.sc.control_period
+        self.period = p['control_period']
         self.period_ns = int(round(self.period * 1e9))
-        self.leader = make_leader(self.sc)
+        self.k_end = int(round(p['duration'] / self.period))
+        gains = {k.split('.', 1)[1]: v for k, v in p.items() if k.startswith('gains.')}
+        self.leader = make_leader(p['params'], p['q_hold'], trajectory, gains)
         self.k = 0
+        self.k_published = -1
+        self._started = bool(p['auto_start'])
         self._pub = self.create_publisher(Odometry, 'odom', qos.STATE)
+        self._pub_status = self.create_publisher(CoordinatorStatus, 'status', qos.STATUS)
+        self.create_service(Trigger, 'start', self._srv_start)
         if self.trigger == 'clock':
             self.create_subscription(Clock, '/clock', self._on_clock, qos.CLOCK)
         else:
             self.create_timer(self.period, self._on_timer)
+        # Status on the wall clock: it goes on while the sim holds a step.
+        self.create_timer(p['status_period'], self._publish_status, clock=rclpy.clock.Clock())
         self.get_logger().info(
-            f'virtual leader {self.sc.name}: {self.sc.leader_start} -> {self.sc.leader_end} in '
-            f'{self.sc.leader_duration} s, mass {self.leader.m:.3f} kg, period {self.period} s'
+            f'virtual leader {self.scenario}: {tuple(p["trajectory.start"])} -> '
+            f'{tuple(p["trajectory.end"])} in {p["trajectory.duration"]} s, mass '
+            f'{self.leader.m:.3f} kg, period {self.period} s'
         )
+
+    @property
+    def phase(self) -> str:
+        if not self._started:
+            return 'waiting'
+        return 'finished' if self.k_published >= self.k_end else 'running'
+
+    def _srv_start(self, _req, res):
+        self._started = True
+        res.success, res.message = True, 'starting'
+        return res
+
+    def _publish_status(self) -> None:
+        m = CoordinatorStatus()
+        m.header.stamp = self.get_clock().now().to_msg()
+        m.phase = self.phase
+        m.scenario = self.scenario
+        m.elapsed = max(self.k_published, 0) * self.period
+        m.duration = self.k_end * self.period
+        self._pub_status.publish(m)
 
     def _advance_to(self, k: int) -> None:
         while self.k < k:
@@ -109,11 +148,14 @@ class LeaderNode(Node):
             self.k += 1
 
     def _on_clock(self, msg: Clock) -> None:
+        if not self._started:
+            return
         k = int(round((msg.clock.sec * 1_000_000_000 + msg.clock.nanosec) / self.period_ns))
         if k < self.k - 2:
             return  # an old tick (the model does not run backwards)
         for j in range(k, k + self.lookahead + 1):
             self._publish(j)
+        self.k_published = max(self.k_published, k)
 
     def _state(self, k: int) -> tuple:
         if k not in self._states:
@@ -124,7 +166,10 @@ class LeaderNode(Node):
         return self._states[k]
 
     def _on_timer(self) -> None:
+        if not self._started:
+            return
         self._publish(self.k + 1)
+        self.k_published = self.k
 
     def _publish(self, k: int) -> None:
         pose, u = self._state(k)

@@ -39,6 +39,7 @@ LAWS: tuple[str, ...] = tuple(REGISTRY)
 
 _PARAMETER_SETS = ('thesis_sim', 'mob_ets')
 _TOP_KEYS = {
+    'kind',
     'name',
     'description',
     'thesis',
@@ -173,6 +174,11 @@ class Scenario:
         unknown = sorted(set(data) - _TOP_KEYS)
         if unknown:
             raise fail(f'unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}')
+        if data.get('kind', 'transport') != 'transport':
+            raise fail(
+                f'kind {data["kind"]!r}: not a transport scenario (mmr_bringup.scenarios loads '
+                f'every kind)'
+            )
         for key in ('name', 'params', 'law', 'gains', 'duration', 'robots', 'trajectory'):
             if key not in data:
                 raise fail(f'missing key {key!r}')

@@ -30,7 +30,8 @@ from mmr_control.formation import (
 )
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 
-CONFIG = Path(__file__).resolve().parent.parent / 'config'
+#: The formation scenarios (kind: formation) ship with the others in mmr_bringup.
+CONFIG = Path(__file__).resolve().parents[2] / 'mmr_bringup' / 'scenarios'
 
 
 # --------------------------------------------------------------------------- (3.20)

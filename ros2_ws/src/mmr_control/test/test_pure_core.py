@@ -9,9 +9,8 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / 'mmr_control'
-#: The ROS nodes of the package (thin layers) and the formation's process runner: the only
-#: modules allowed to import rclpy.
-NODES = {p.stem for p in PKG.glob('*_node.py')} | {'formation_run'}
+#: The ROS nodes of the package (thin layers): the only modules allowed to import rclpy.
+NODES = {p.stem for p in PKG.glob('*_node.py')}
 CORE = sorted(
     '.'.join(p.relative_to(PKG.parent).with_suffix('').parts).removesuffix('.__init__')
     for p in PKG.rglob('*.py')

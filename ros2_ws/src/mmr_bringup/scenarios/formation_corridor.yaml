@@ -1,6 +1,9 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 # Ch. 3.5, second test: straight line through a corridor, the formation reconfigures before it.
-name: ch3_corridor
+kind: formation                 # the Ch. 3 formation (docs/formation.md), not a transport
+name: formation_corridor
+description: "Ch. 3 formation: reconfiguration through a corridor"
+thesis: Ch. 3.5, Figs. 3.7-3.8
 params: mob_ets
 control_period: 0.005
 duration: 55.0                  # [s] leader 50 s + 5 s at rest

@@ -1,6 +1,9 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 # Ch. 3.5, first test: the virtual leader on a sinusoid along x, two followers (docs/formation.md).
-name: ch3_sinusoid
+kind: formation                 # the Ch. 3 formation (docs/formation.md), not a transport
+name: formation_sinusoid
+description: "Ch. 3 formation: virtual leader on a sinusoid, two followers"
+thesis: Ch. 3.5, Figs. 3.5-3.6
 params: mob_ets                 # the lab platforms (Ch. 3 "EtsRob"), arms held still
 control_period: 0.005           # [s] Ch. 3.5: "The sampling time is set at 0.005 seconds"
 duration: 45.0                  # [s] sim time of a run (leader 40 s + 5 s at rest)
