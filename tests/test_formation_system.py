@@ -43,6 +43,11 @@ def _run(scenario: str, out: pathlib.Path, env: dict, *extra: str) -> dict:
     return json.loads((out / 'metrics.json').read_text())
 
 
+#: A run at 0.1-0.3x real time on a loaded 2-core machine, then its report.
+RUN_TIMEOUT = pytest.mark.timeout(900)
+
+
+@RUN_TIMEOUT
 def test_sinusoid_followers_enter_their_regions_and_stay(tmp_path, ros_env):
     # 20 s of the 45 s scenario (the leader is halfway along the sine, at its peak speed).
     out = tmp_path / 'sin'
@@ -66,6 +71,7 @@ def test_sinusoid_followers_enter_their_regions_and_stay(tmp_path, ros_env):
     assert f'| mmr1: time to enter its region [s] | {t1:.3f} |' in md
 
 
+@RUN_TIMEOUT
 def test_corridor_reconfigures_before_the_walls_without_collision(tmp_path, ros_env):
     # 36 s: both followers through the corridor (x in [5, 7.5] m) and out.
     m = _run('formation_corridor', tmp_path / 'cor', ros_env, '--duration', '36')
@@ -82,6 +88,7 @@ def test_corridor_reconfigures_before_the_walls_without_collision(tmp_path, ros_
     assert m['min_robot_clearance_m'] > 0.0, m
 
 
+@RUN_TIMEOUT
 def test_a_follower_lost_mid_run_leaves_the_other_following(tmp_path, ros_env):
     # --kill (a testing option of mmr run): SIGKILL mmr2's follower at 6 s of the run; the sim
     # then waits --command-timeout for it every period and applies zero torque.

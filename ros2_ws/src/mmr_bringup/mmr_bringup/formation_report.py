@@ -51,6 +51,7 @@ __all__ = [
     'formation_metrics',
     'formation_metrics_table',
     'formation_run_metrics',
+    'formation_series',
     'formation_summary',
     'read_formation_run',
 ]
@@ -212,22 +213,12 @@ def read_formation_run(
     )
 
 
-def formation_metrics(sc: FormationScenario, t, P_l, P_f: dict) -> dict:
-    """Metrics of one run (module docstring), with the l, ψ series under ``_series``.
-
-    Parameters
-    ----------
-    sc : FormationScenario
-    t : (n,) array
-        Sim time [s] of the samples.
-    P_l : (n, 3) array
-        Leader poses [m, m, rad].
-    P_f : dict name -> (n, 3) array
-        Follower poses; NaN rows for samples after a follower stopped.
-    """
+def formation_series(sc: FormationScenario, t, P_l, P_f: dict) -> dict[str, dict]:
+    """Per follower: ``l`` [m], ``psi`` [rad] (wrapped to its current region) by (3.16)–(3.17),
+    ``inside`` (its current ranges) and ``ok`` (a pose); (n,) arrays, NaN / False where the
+    follower has no pose."""
     t = np.asarray(t, dtype=float)
     P_l = np.asarray(P_l, dtype=float)
-    out: dict = {'duration_s': float(t[-1]) if len(t) else 0.0, 'samples': int(len(t))}
     d = sc.formation.d
     per: dict = {}
     for f in sc.followers:
@@ -241,8 +232,48 @@ def formation_metrics(sc: FormationScenario, t, P_l, P_f: dict) -> dict:
             lk, pk, _ = formation_state(P_l[k], P[k], d)  # (3.16)-(3.17)
             l[k], psi[k] = lk, float(r.wrap_psi(pk))
             inside[k] = bool(r.contains(lk, pk))
+        per[f.name] = {'l': l, 'psi': psi, 'inside': inside, 'ok': ok}
+    return per
+
+
+def _reach(P) -> float:
+    """Largest distance [m] from a platform frame to a corner of its footprint."""
+    return float(np.max(np.linalg.norm(footprint(P) - np.asarray(P[:2], dtype=float), axis=1)))
+
+
+def _point_segment(p: np.ndarray, a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ab = b - a
+    u = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + u * ab)))
+
+
+def formation_metrics(sc: FormationScenario, t, P_l, P_f: dict) -> dict:
+    """Metrics of one run (module docstring), with the l, ψ series under ``_series``.
+
+    Parameters
+    ----------
+    sc : FormationScenario
+    t : (n,) array
+        Sim time [s] of the samples.
+    P_l : (n, 3) array
+        Leader poses [m, m, rad].
+    P_f : dict name -> (n, 3) array
+        Follower poses; NaN rows for samples after a follower stopped.
+
+    The footprint clearances are exact minima: a pair (or a wall) is measured only when the
+    bound ``|p_a − p_b| − reach_a − reach_b`` (each footprint lies within its reach of its
+    platform frame) could still lower the minimum found so far.
+    """
+    t = np.asarray(t, dtype=float)
+    P_l = np.asarray(P_l, dtype=float)
+    out: dict = {'duration_s': float(t[-1]) if len(t) else 0.0, 'samples': int(len(t))}
+    per = formation_series(sc, t, P_l, P_f)
+    for f in sc.followers:
+        m = per[f.name]
+        P = np.asarray(P_f[f.name], dtype=float)
+        ok, inside = m.pop('ok'), m['inside']
         entered = np.flatnonzero(inside)
-        m = {'l': l, 'psi': psi, 'inside': inside}
         if entered.size:
             k0 = entered[0]
             live = ok[k0:]
@@ -265,27 +296,36 @@ def formation_metrics(sc: FormationScenario, t, P_l, P_f: dict) -> dict:
             m['phase_at_corridor_entry'] = (
                 int(f.schedule.phase(P_l[entry[0], 0])) if entry.size else None
             )
-        per[f.name] = m
     # Distances: reference points, footprints (robots and virtual leader), walls.
     names = [f.name for f in sc.followers]
     d_ref, d_fp, d_wall = math.inf, math.inf, math.inf
     walls = sc.walls()
+    reach = _reach(np.zeros(3))  # the same box for every robot, the leader included
     for k in range(len(t)):
-        polys = {'leader': footprint(P_l[k])}
-        pts = {'leader': P_l[k, :2]}
+        poses = {'leader': P_l[k]}
         for n in names:
             P = np.asarray(P_f[n][k], dtype=float)
             if np.all(np.isfinite(P)):
-                polys[n] = footprint(P)
-                pts[n] = P[:2]
-        keys = list(polys)
+                poses[n] = P
+        pts = {n: np.asarray(P[:2], dtype=float) for n, P in poses.items()}
+        polys: dict = {}
+
+        def poly(n: str, poses=poses, polys=polys) -> np.ndarray:
+            if n not in polys:
+                polys[n] = footprint(poses[n])
+            return polys[n]
+
+        keys = list(poses)
         for i, a in enumerate(keys):
             for b in keys[i + 1 :]:
-                d_ref = min(d_ref, float(np.linalg.norm(pts[a] - pts[b])))
-                d_fp = min(d_fp, polygon_distance(polys[a], polys[b]))
+                dist = float(np.linalg.norm(pts[a] - pts[b]))
+                d_ref = min(d_ref, dist)
+                if dist - 2.0 * reach < d_fp:
+                    d_fp = min(d_fp, polygon_distance(poly(a), poly(b)))
             if a != 'leader':
                 for wa, wb in walls:
-                    d_wall = min(d_wall, polygon_segment_distance(polys[a], wa, wb))
+                    if _point_segment(pts[a], wa, wb) - reach < d_wall:
+                        d_wall = min(d_wall, polygon_segment_distance(poly(a), wa, wb))
     out['min_robot_distance_m'] = d_ref
     out['min_robot_clearance_m'] = d_fp
     out['min_wall_clearance_m'] = d_wall if walls else None
@@ -377,7 +417,7 @@ def formation_figures(run: FormationRun, out: Path) -> list[tuple[str, str]]:
 
     sc = run.scenario
     t, P_l, P_f = run.t, run.P_l, run.P_f
-    series = formation_metrics(sc, t, P_l, P_f)['_series']
+    series = formation_series(sc, t, P_l, P_f)
     colors = ['tab:red', 'tab:green', 'tab:purple', 'tab:orange']
     files = []
     fig, ax = plt.subplots(figsize=(8, 4))

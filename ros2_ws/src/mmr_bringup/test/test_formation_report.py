@@ -76,8 +76,21 @@ def test_metrics_of_a_synthetic_run(sc):
     pts = np.stack([P_l[:, :2], P_f['mmr1'][:, :2], P_f['mmr2'][:, :2]])
     dist = [np.linalg.norm(pts[i] - pts[j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))]
     assert m['min_robot_distance_m'] == pytest.approx(float(np.nanmin(np.concatenate(dist))))
-    # Footprints are inside the reference-point distance ...
-    assert m['min_robot_clearance_m'] < m['min_robot_distance_m']
+    # Footprints: the pruned minimum is the minimum over every pair at every sample.
+    from mmr_control.formation import footprint, polygon_distance
+
+    every = [
+        polygon_distance(footprint(a), footprint(b))
+        for k in range(N)
+        for a, b in (
+            (P_l[k], P_f['mmr1'][k]),
+            (P_l[k], P_f['mmr2'][k]),
+            (P_f['mmr1'][k], P_f['mmr2'][k]),
+        )
+        if np.isfinite(a).all() and np.isfinite(b).all()
+    ]
+    assert m['min_robot_clearance_m'] == min(every)
+    assert 0.0 < m['min_robot_clearance_m'] < m['min_robot_distance_m']
     # ... and the l, psi series are those built in.
     s = m['_series']['mmr1']
     np.testing.assert_allclose(s['l'], np.where(t < 3.0 - 1e-9, 2.0, 1.2), atol=1e-12)
@@ -220,3 +233,22 @@ def test_metrics_json_is_the_metrics_of_the_bag_and_the_report_agrees(tmp_path, 
     assert any(f.endswith('_formation.png') for f in files)
     for f in files:
         assert imread(run / 'report' / f).shape[0] > 100
+
+
+@pytest.mark.parametrize(
+    'extra, flag',
+    [
+        (['--law', 'vdc'], '--law'),
+        (['--backend', 'hw'], '--backend hw'),
+        (['--wrench-source', 'observer'], '--wrench-source'),
+        (['--robots', '3'], '--robots'),
+    ],
+)
+def test_mmr_run_refuses_the_transport_options(tmp_path, capsys, extra, flag):
+    from mmr_bringup.cli import main as mmr_main
+
+    out = tmp_path / 'run'
+    assert mmr_main(['run', 'formation_sinusoid', '--out', str(out), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'formation scenario' in err[0] and flag in err[0]
+    assert not out.exists()  # refused before anything is written or started

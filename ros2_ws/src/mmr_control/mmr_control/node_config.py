@@ -38,7 +38,7 @@ VALIDATORS: dict[str, Validator] = {'law<>': _law, 'parameter_set<>': _parameter
 
 
 def node_spec(node: str) -> dict[str, ParamSpec]:
-    """The static parameters of ``node`` (``controller`` or ``coordinator``)."""
+    """The static parameters of ``node``: controller, coordinator, leader or follower."""
     return load_spec(Path(__file__).with_name(f'{node}_params.yaml'), node)
 
 
