@@ -38,12 +38,19 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) (4,) of a rotation matrix (3, 3), with w >= 0.
 
     q and -q are the same rotation, but not to every consumer: PyBullet's fixed constraints
-    (the grasps) are given their frame orientation as a quaternion, so the sign is fixed here.
+    (the grasps) take their frame orientation as a quaternion, and their solver's result
+    depends on its sign and last bits. So this is one fixed formula: each component's magnitude
+    from the diagonal, the signs of x, y, z from the off-diagonal differences.
     """
-    q = pin.Quaternion(np.asarray(R, dtype=float))
-    q.normalize()
-    c = np.array(q.coeffs())
-    return -c if c[3] < 0.0 else c
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
+    x = math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0
+    y = math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0
+    z = math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0
+    x = math.copysign(x, R[2, 1] - R[1, 2])
+    y = math.copysign(y, R[0, 2] - R[2, 0])
+    z = math.copysign(z, R[1, 0] - R[0, 1])
+    q = np.array([x, y, z, w])
+    return q / np.linalg.norm(q)
 
 
 def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:

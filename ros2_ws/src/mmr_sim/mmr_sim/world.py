@@ -28,7 +28,7 @@ import pybullet as pb
 import pybullet_data
 from pybullet_utils import bullet_client
 
-from mmr_control.rotations import matrix_to_quat, quat_to_matrix, rotation_angle, rpy_to_quat
+from mmr_control.rotations import matrix_to_quat, rotation_angle
 from mmr_sim.config import RobotConfig, WorldConfig
 
 #: Start of the grasp solver when a robot gives no ``q_arm_guess``: elbow up, wrist down [rad].
@@ -41,6 +41,18 @@ _MASSLESS = 0.0
 
 
 # --- small SE(3) helpers (numpy; quaternions x y z w as PyBullet) ------------------------------
+# The world's quaternion <-> matrix and Euler conversions are PyBullet's own, so what the
+# physics is given is exactly what it computes with.
+def quat_to_matrix(q: Sequence[float]) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w), as PyBullet computes it."""
+    return np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
+
+
+def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of URDF roll-pitch-yaw angles [rad], as PyBullet computes it."""
+    return tuple(pb.getQuaternionFromEuler(rpy))
+
+
 def _homog(p: Sequence[float], q: Sequence[float]) -> np.ndarray:
     T = np.eye(4)
     T[:3, :3] = quat_to_matrix(q)
