@@ -1,4 +1,5 @@
-# mmr: two commands.  `make test` and `make demo` set everything up first if needed.
+# mmr: `make test` (everything) and `make demo`, which set everything up first if needed, and
+# `make check` (lint and the fast tier, for every edit).
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
 ENV := source scripts/env.sh &&
@@ -6,7 +7,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 90) + 101 )))
 
-.PHONY: setup build test lint format clean demo
+.PHONY: setup build check test lint format clean demo
 
 setup:  ## create .venv, fix the wheels' CMake paths, colcon build (idempotent)
 	bash scripts/setup.sh
@@ -18,6 +19,9 @@ lint: setup  ## ruff: lint and format check
 
 format: setup
 	$(ENV) ruff format . && ruff check --fix .
+
+check: setup lint  ## lint, then the tests without the system marker (no process, no DDS), 2 at once
+	$(ENV) bash scripts/check.sh
 
 test: setup lint  ## setup if needed, build, lint, the whole test suite
 	$(ENV) python -m pytest

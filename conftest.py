@@ -1,68 +1,118 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""Test-wide settings: DDS stays on loopback and every test run gets its own ROS domain.
+"""Test-wide settings: DDS stays on loopback, every test run gets its own ROS domain, and a test
+that starts a process or a DDS participant must be marked ``system``.
 
 Fast DDS multicasts discovery to 239.255.0.1 unless ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; and
 parallel runs on one machine (two developers, CI) must not hear each other, so each pytest
-session draws a domain id, and ``ros_env`` hands every test that starts processes a fresh one.
+session draws a domain id, and ``ros_env`` hands every test that starts processes a fresh one
+(both from ``tests/graph_run.py``'s pool, ``MMR_TEST_DOMAINS`` if set).
+
+``python -m pytest -m "not system"`` is the fast tier (``make check``): tests that run in this
+process only. The hooks below enforce the marker: while a test without ``system`` is set up,
+run or torn down (its fixtures of every scope included), starting a subprocess (``subprocess``,
+``os.system``, ``os.fork``, ``os.posix_spawn``) or initialising an rclpy context fails it, naming
+what it started.
 """
 
 import os
-import random
+import subprocess
+import sys
+from contextlib import contextmanager
+from pathlib import Path
 
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parent / 'tests'))
+
+import graph_run  # noqa: E402
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-# Domain ids 0..101 and 215..232 are the safe range for Fast DDS ports; draw from 1..100.
-_rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), 'little'))
-os.environ['ROS_DOMAIN_ID'] = str(_rng.randint(1, 100))
+os.environ['ROS_DOMAIN_ID'] = str(graph_run.draw_domain())
 
 
 @pytest.fixture
 def ros_domain_id() -> int:
     """A ROS domain id for one test's processes, distinct from the session's in-process one."""
-    session = int(os.environ['ROS_DOMAIN_ID'])
-    while True:
-        d = _rng.randint(1, 100)
-        if d != session:
-            return d
+    return graph_run.draw_domain({int(os.environ['ROS_DOMAIN_ID'])})
 
 
 @pytest.fixture
 def ros_env(ros_domain_id: int) -> dict:
     """Environment for subprocesses of one test: loopback discovery and its own domain."""
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(ros_domain_id)
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
-
-
-def run_mmr(args: list[str], env: dict, timeout: float = 900):
-    """``mmr <args>`` as a subprocess (the CLI module of the sourced workspace)."""
-    import subprocess
-    import sys
-
-    return subprocess.run(
-        [sys.executable, '-m', 'mmr_bringup.cli', *args],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    return graph_run.graph_env(ros_domain_id)
 
 
 @pytest.fixture(scope='session')
-def ch4_vdc_run(tmp_path_factory):
+def graph_runs(tmp_path_factory) -> graph_run.RunCache:
+    """Whole ``mmr run`` runs shared by the session (``graph_run.RunCache``)."""
+    return graph_run.RunCache(tmp_path_factory)
+
+
+@pytest.fixture(scope='session')
+def ch4_vdc_run(graph_runs):
     """The full Ch. 4 simulation run (22 s of sim time, VDC, 30 % mismatch, recorded, the
     contact wrenches the sim's): ``(out, metrics, stdout)``. Shared by the closed-loop and the
     force-observer tests (every controller publishes its observer's estimate, so the bag has
     both wrenches)."""
-    import json
+    run = graph_runs.get('ch4_sim', '--law', 'vdc', name='vdc')
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return run.out, run.metrics, run.stdout
 
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    env['ROS_DOMAIN_ID'] = str(_rng.randint(1, 100))
-    out = tmp_path_factory.mktemp('vdc') / 'run'
-    proc = run_mmr(['run', 'ch4_sim', '--law', 'vdc', '--out', str(out)], env)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return out, json.loads((out / 'metrics.json').read_text()), proc.stdout
+
+# The marker check ---------------------------------------------------------------------------
+
+
+def _refuse(nodeid: str, what: str):
+    def refused(*args, **kwargs):
+        raise pytest.fail.Exception(
+            f'{nodeid} {what} but is not marked system: add @pytest.mark.system '
+            '(or pytestmark = pytest.mark.system for the module)',
+            pytrace=False,
+        )
+
+    return refused
+
+
+@contextmanager
+def _guard(item: pytest.Item):
+    if item.get_closest_marker('system') is not None:
+        yield
+        return
+    patches = [
+        (subprocess.Popen, '_execute_child', 'starts a subprocess'),
+        (os, 'system', 'starts a subprocess (os.system)'),
+        (os, 'fork', 'forks a process'),
+        (os, 'posix_spawn', 'spawns a process'),
+        (os, 'posix_spawnp', 'spawns a process'),
+    ]
+    context = sys.modules.get('rclpy.context')
+    if context is not None:
+        patches.append((context.Context, 'init', 'initialises an rclpy context (DDS)'))
+    saved = [(obj, name, getattr(obj, name)) for obj, name, _ in patches if hasattr(obj, name)]
+    for obj, name, what in patches:
+        if hasattr(obj, name):
+            setattr(obj, name, _refuse(item.nodeid, what))
+    try:
+        yield
+    finally:
+        for obj, name, original in saved:
+            setattr(obj, name, original)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    with _guard(item):
+        return (yield)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    with _guard(item):
+        return (yield)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    with _guard(item):
+        return (yield)

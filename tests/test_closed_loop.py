@@ -14,22 +14,14 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from graph_run import mmr_run, timeout_mark
 
-# Whole 22 s runs of the graph: a few minutes each on a busy 2-core machine (pyproject: 300 s).
-pytestmark = [pytest.mark.system, pytest.mark.timeout(900)]
+# Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
+# progress (graph_run); pytest-timeout a backstop behind that, for the two runs of ch4_runs.
+pytestmark = [pytest.mark.system, timeout_mark(runs=2)]
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
-
-
-def _mmr(args: list[str], env: dict, timeout: float = 900) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, '-m', 'mmr_bringup.cli', *args],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
 
 
 def _leftovers(marker: str) -> list[str]:
@@ -38,20 +30,13 @@ def _leftovers(marker: str) -> list[str]:
 
 
 @pytest.fixture(scope='module')
-def ch4_runs(ch4_vdc_run, tmp_path_factory):
+def ch4_runs(ch4_vdc_run, graph_runs):
     """Full Ch. 4 simulation runs (22 s of sim time) with VDC (recorded, the session's shared
     run) and computed torque."""
-    import os
-    import random
-
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     assert not _leftovers(str(ch4_vdc_run[0])), 'processes left running after the run'
     runs = {'vdc': ch4_vdc_run}
-    out = tmp_path_factory.mktemp('computed_torque') / 'run'
-    env['ROS_DOMAIN_ID'] = str(random.randint(1, 100))
-    proc = _mmr(
-        ['run', 'ch4_sim', '--law', 'computed_torque', '--out', str(out), '--no-record'], env
-    )
+    proc = graph_runs.get('ch4_sim', '--law', 'computed_torque', '--no-record')
+    out = proc.out
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert not _leftovers(str(out)), 'processes left running after the run'
     runs['computed_torque'] = (out, json.loads((out / 'metrics.json').read_text()), proc.stdout)
@@ -103,7 +88,7 @@ def test_estimates_stay_bounded(ch4_runs):
 
 def test_three_robots_by_changing_only_the_scenario(tmp_path, ros_env):
     out = tmp_path / 'run'
-    proc = _mmr(
+    proc = mmr_run(
         ['run', 'ch4_sim_3robots', '--duration', '6', '--no-record', '--out', str(out)], ros_env
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -142,10 +127,8 @@ def _scenario_with(tmp_path: pathlib.Path, **changes) -> pathlib.Path:
 )
 def test_bad_input_stops_at_start_up_with_one_message(tmp_path, ros_env, changes, args, message):
     out = tmp_path / 'run'
-    proc = _mmr(
-        ['run', str(_scenario_with(tmp_path, **changes)), '--out', str(out), *args],
-        ros_env,
-        timeout=120,
+    proc = mmr_run(
+        ['run', str(_scenario_with(tmp_path, **changes)), '--out', str(out), *args], ros_env
     )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -158,11 +141,7 @@ def test_a_node_failing_at_start_up_stops_the_whole_graph(tmp_path, ros_env):
     # The hw backend without its hardware configuration cannot start: mmr run must say which
     # node failed and why, and stop the others.
     out = tmp_path / 'run'
-    proc = _mmr(
-        ['run', 'ch4_exp', '--backend', 'hw', '--no-record', '--out', str(out)],
-        ros_env,
-        timeout=180,
-    )
+    proc = mmr_run(['run', 'ch4_exp', '--backend', 'hw', '--no-record', '--out', str(out)], ros_env)
     assert proc.returncode == 1
     assert 'hw exited with code' in proc.stderr, proc.stderr
     assert not _leftovers(str(out))

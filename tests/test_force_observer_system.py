@@ -8,16 +8,15 @@ the estimates of the same nominal-model observer). Each run is the real graph â€
 coordinator, two controllers (, recorder) â€” as separate processes over DDS.
 """
 
-import os
 import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from graph_run import timeout_mark
 
-# Whole 22 s runs of the graph: a few minutes each on a busy 2-core machine (pyproject: 300 s).
-pytestmark = [pytest.mark.system, pytest.mark.timeout(900)]
+# Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
+# progress (graph_run); pytest-timeout a backstop behind that, for the two runs of ``runs``.
+pytestmark = [pytest.mark.system, timeout_mark(runs=2)]
 
 #: Sim seconds of the measured run (the whole ch4_sim trajectory).
 DURATION = 22.0
@@ -26,26 +25,13 @@ DURATION = 22.0
 SETTLE = 0.5
 
 
-def run_mmr(args: list[str], env: dict) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, '-m', 'mmr_bringup.cli', *args],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-
-
 @pytest.fixture(scope='module')
-def runs(ch4_vdc_run, tmp_path_factory):
+def runs(ch4_vdc_run, graph_runs):
     import json
-    import random
 
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    env['ROS_DOMAIN_ID'] = str(random.randint(1, 100))
-    d = tmp_path_factory.mktemp('observer') / 'run'
-    args = ['run', 'ch4_sim', '--law', 'vdc', '--wrench-source', 'observer', '--no-record']
-    proc = run_mmr([*args, '--out', str(d)], env)
+    args = ['--law', 'vdc', '--wrench-source', 'observer', '--no-record']
+    proc = graph_runs.get('ch4_sim', *args, name='observer')
+    d = proc.out
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return {
         'measured': ch4_vdc_run[:2],

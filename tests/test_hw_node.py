@@ -10,7 +10,6 @@ garbage, watchdog, servo overload (which latches a fault).
 
 import math
 import os
-import random
 import subprocess
 import sys
 import time
@@ -20,6 +19,7 @@ import pytest
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from graph_run import draw_domain
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -35,6 +35,9 @@ from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_hw.object_fk import ObjectFK
 from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.qos import COMMAND, STATE, STATUS
+
+# The hw node as a process, and a DDS participant here.
+pytestmark = pytest.mark.system
 
 ADDR = 0x0013A20040000001
 IDS = [1, 2, 3, 4]
@@ -101,10 +104,7 @@ def _env(domain: int) -> dict:
 
 
 def _domain() -> int:
-    domain = random.Random(os.getpid() ^ 0x5A5A).randint(1, 100)
-    if str(domain) == os.environ.get('ROS_DOMAIN_ID'):
-        domain = domain % 100 + 1
-    return domain
+    return draw_domain({int(os.environ['ROS_DOMAIN_ID'])})  # not the session's
 
 
 @pytest.mark.parametrize(

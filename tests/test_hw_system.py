@@ -10,9 +10,6 @@ must put the object there). The emulated arms carry no object: tracking is not t
 
 import json
 import math
-import signal
-import subprocess
-import sys
 import threading
 import time
 
@@ -21,6 +18,7 @@ import pytest
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_run import mmr_run
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -126,22 +124,13 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
     spinner.start()
     try:
         t0 = time.monotonic()
-        cli = subprocess.Popen(
-            [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_exp', '--backend', 'hw']
+        # Stopped with Ctrl-C if it stalls (graph_run): mmr run then stops its whole graph.
+        proc = mmr_run(
+            ['run', 'ch4_exp', '--backend', 'hw']
             + ['--hw-config', str(hw_yaml), '--duration', str(DURATION)]
             + ['--out', str(out)],
-            env=ros_env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
+            ros_env,
         )
-        try:
-            stdout, stderr = cli.communicate(timeout=180)
-        except subprocess.TimeoutExpired:
-            # Ctrl-C: mmr run stops its whole graph (a SIGKILL would orphan the nodes).
-            cli.send_signal(signal.SIGINT)
-            stdout, stderr = cli.communicate(timeout=60)
-        proc = subprocess.CompletedProcess(cli.args, cli.returncode, stdout, stderr)
         wall = time.monotonic() - t0
     finally:
         ex.shutdown()

@@ -11,16 +11,12 @@
 
 import json
 import pathlib
-import subprocess
-import sys
 
 import pytest
 import yaml
+from graph_run import mmr_run, timeout_mark
 
 from mmr_control.laws import REGISTRY
-
-# Whole 22 s runs of the graph: a few minutes each on a busy 2-core machine (pyproject: 300 s).
-pytestmark = [pytest.mark.system, pytest.mark.timeout(900)]
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
@@ -28,13 +24,7 @@ CH4_PAIR = ('vdc', 'computed_torque')
 
 
 def _run(args: list[str], out: pathlib.Path, env: dict) -> dict:
-    proc = subprocess.run(
-        [sys.executable, '-m', 'mmr_bringup.cli', 'run', *args, '--no-record', '--out', str(out)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
+    proc = mmr_run(['run', *args, '--no-record', '--out', str(out)], env)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     metrics = json.loads((out / 'metrics.json').read_text())
     print(f'\n{" ".join(args)}: ' + json.dumps({k: metrics.get(k) for k in _KEYS}))
@@ -55,40 +45,23 @@ LAWS = [n for n in REGISTRY if n not in CH4_PAIR]
 #: so two runs share the two cores at nearly no cost to either.
 PARALLEL = 2
 
+# Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
+# progress (graph_run); pytest-timeout a backstop behind that, for the runs of ch4_law_runs
+# PARALLEL at a time.
+pytestmark = [pytest.mark.system, timeout_mark(runs=-(-len(LAWS) // PARALLEL))]
+
 
 @pytest.fixture(scope='module')
-def ch4_law_runs(tmp_path_factory):
+def ch4_law_runs(graph_runs):
     """Every law of LAWS on the whole ch4_sim, PARALLEL at a time, each in its own ROS domain:
     ``{law: (returncode, metrics or None, output tail)}``."""
-    import os
-    import random
-    import time
-
-    root = tmp_path_factory.mktemp('laws')
-    domains = random.sample(range(1, 101), len(LAWS))
-    todo, running, done = list(LAWS), {}, {}
-    while todo or running:
-        while todo and len(running) < PARALLEL:
-            law = todo.pop(0)
-            env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-            env.update(ROS_DOMAIN_ID=str(domains[LAWS.index(law)]), PYTHONUNBUFFERED='1')
-            out = root / law
-            cmd = [sys.executable, '-m', 'mmr_bringup.cli', 'run', 'ch4_sim', '--law', law]
-            log = open(root / f'{law}.log', 'w')  # noqa: SIM115 (closed when the run ends)
-            proc = subprocess.Popen(
-                [*cmd, '--no-record', '--out', str(out)], env=env, stdout=log, stderr=log
-            )
-            running[law] = (proc, out, log)
-        for law, (proc, out, log) in list(running.items()):
-            if proc.poll() is None:
-                continue
-            log.close()
-            path = out / 'metrics.json'
-            metrics = json.loads(path.read_text()) if path.exists() else None
-            done[law] = (proc.returncode, metrics, (root / f'{law}.log').read_text()[-3000:])
-            del running[law]
-        time.sleep(0.5)
-    return done
+    runs = graph_runs.get_many(
+        {law: ('ch4_sim', '--law', law, '--no-record') for law in LAWS}, parallel=PARALLEL
+    )
+    return {
+        law: (r.returncode, r.metrics, r.stdout[-3000:] + r.stderr[-3000:])
+        for law, r in runs.items()
+    }
 
 
 @pytest.mark.parametrize('law', LAWS)

@@ -30,6 +30,7 @@ def test_every_message_file_is_tested():
     } <= names
 
 
+@pytest.mark.system
 @pytest.mark.parametrize('type_name', TYPES)
 def test_roundtrip_between_processes(type_name, ros_env):
     seed = 1234

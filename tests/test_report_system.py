@@ -7,14 +7,12 @@ One real run per module (~20 s wall on the 2-core dev machine).
 
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from graph_run import mmr_run
 from rosbags.highlevel import AnyReader
 
 from mmr_bringup.report_data import read_run, run_metrics
@@ -29,13 +27,8 @@ SETTLE = 2.0
 @pytest.fixture(scope='module')
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp('report_system') / 'run'
-    env = dict(os.environ)
-    env.pop('ROS_DOMAIN_ID', None)  # a fresh domain of its own
-    proc = subprocess.run(
+    proc = mmr_run(  # in a fresh domain of its own
         [
-            sys.executable,
-            '-m',
-            'mmr_bringup.cli',
             'run',
             'ch4_sim',
             '--duration',
@@ -43,11 +36,7 @@ def run(tmp_path_factory):
             '--out',
             str(out),
             '--report',
-        ],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=240,
+        ]
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return out, proc

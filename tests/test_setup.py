@@ -8,6 +8,9 @@ import subprocess
 
 import pytest
 
+# Runs scripts/setup.sh in subprocesses.
+pytestmark = pytest.mark.system
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SETUP = ROOT / 'scripts' / 'setup.sh'
 PYTHON311 = shutil.which('python3.11') or shutil.which('python3')

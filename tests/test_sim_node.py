@@ -22,6 +22,9 @@ from sensor_msgs.msg import JointState
 from mmr_msgs.msg import JointEffortCommand, SimStatus
 from mmr_ros import qos
 
+# The sim node as a process, and a DDS participant here.
+pytestmark = pytest.mark.system
+
 JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
 T = 0.005  # control period [s] (node default)
 

@@ -16,23 +16,21 @@ long ch4_sim runs of the three laws are in test_laws_system.
 
 import json
 import pathlib
-import subprocess
-import sys
 
 import pytest
-
-pytestmark = pytest.mark.system
+from graph_run import graph_env, mmr_run, timeout_mark
 
 LAWS = ('sliding_mode', 'sliding_mode_conventional', 'sliding_mode_wang')
 DURATION = '6'
 
+# Runs of the graph limited by their progress (graph_run); pytest-timeout a backstop behind
+# that, for the three runs of ch7_runs.
+pytestmark = [pytest.mark.system, timeout_mark(runs=len(LAWS))]
+
 
 def _run(law: str, out: pathlib.Path, env: dict) -> dict:
-    proc = subprocess.run(
+    proc = mmr_run(
         [
-            sys.executable,
-            '-m',
-            'mmr_bringup.cli',
             'run',
             'ch7_sim_slow',
             '--law',
@@ -43,10 +41,7 @@ def _run(law: str, out: pathlib.Path, env: dict) -> dict:
             '--out',
             str(out),
         ],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
+        env,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     m = json.loads((out / 'metrics.json').read_text())
@@ -57,14 +52,9 @@ def _run(law: str, out: pathlib.Path, env: dict) -> dict:
 
 @pytest.fixture(scope='module')
 def ch7_runs(tmp_path_factory):
-    import os
-    import random
-
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     runs = {}
     for law in LAWS:
-        env['ROS_DOMAIN_ID'] = str(random.randint(101, 200))
-        runs[law] = _run(law, tmp_path_factory.mktemp(law) / 'run', env)
+        runs[law] = _run(law, tmp_path_factory.mktemp(law) / 'run', graph_env())
     return runs
 
 

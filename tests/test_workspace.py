@@ -7,6 +7,9 @@ import subprocess
 
 import pytest
 
+# colcon builds and sourced shells in subprocesses.
+pytestmark = pytest.mark.system
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SRC = ROOT / 'ros2_ws' / 'src'
 PACKAGES = sorted(p.parent.name for p in SRC.glob('*/package.xml'))

@@ -98,8 +98,12 @@ def _yaw(R: np.ndarray) -> np.ndarray:
     return np.unwrap(np.arctan2(R[:, 1, 0], R[:, 0, 0]))
 
 
+#: Resolution of the PNG figures [dots per inch] unless ``--dpi`` / ``dpi=`` says otherwise.
+DPI = 110
+
+
 def _save(fig, out: Path, name: str) -> str:
-    fig.savefig(out / name, dpi=110)
+    fig.savefig(out / name)  # at savefig.dpi: build_report's dpi
     _plt().close(fig)
     return name
 
@@ -597,6 +601,8 @@ def build_report(
     out: str | Path,
     settle: float = 2.0,
     progress: Callable[[str], None] | None = None,
+    dpi: int = DPI,
+    figures: bool = True,
 ) -> ReportResult:
     """Read the runs, draw the figures and write ``report.md`` into ``out``.
 
@@ -610,6 +616,10 @@ def build_report(
         Settling time for the metrics [s].
     progress : callable, optional
         One-line progress messages (a line per bag and per figure); default stderr.
+    dpi : int
+        Resolution of the PNG figures [dots per inch].
+    figures : bool
+        Draw the figures; False: only the metrics and report.md (its figure list empty).
 
     Returns
     -------
@@ -657,17 +667,18 @@ def build_report(
                     lambda run=run, robot=robot: fig_signals(run, robot, out),
                 )
             )
-    figures: list[Figure] = []
-    for k, (what, job) in enumerate(jobs):
-        fig = job()
-        if fig is None:
-            progress(f'figure {k + 1}/{len(jobs)} {what}: no data, skipped')
-        else:
-            progress(f'figure {k + 1}/{len(jobs)} {out / fig.file}')
-            figures.append(fig)
-    md = write_markdown(out, runs, metrics, figures, [str(p) for p in inputs], settle)
+    drawn: list[Figure] = []
+    with _plt().rc_context({'savefig.dpi': dpi}):
+        for k, (what, job) in enumerate(jobs if figures else []):
+            fig = job()
+            if fig is None:
+                progress(f'figure {k + 1}/{len(jobs)} {what}: no data, skipped')
+            else:
+                progress(f'figure {k + 1}/{len(jobs)} {out / fig.file}')
+                drawn.append(fig)
+    md = write_markdown(out, runs, metrics, drawn, [str(p) for p in inputs], settle)
     progress(f'wrote {md}')
-    return ReportResult(out, md, figures, metrics)
+    return ReportResult(out, md, drawn, metrics)
 
 
 def report_run(run_dir: str | Path) -> int:
@@ -678,9 +689,11 @@ def report_run(run_dir: str | Path) -> int:
     return _report_cli([str(run_dir)], Path(run_dir) / 'report', 2.0)
 
 
-def _report_cli(inputs: Sequence[str], out: Path, settle: float) -> int:
+def _report_cli(
+    inputs: Sequence[str], out: Path, settle: float, dpi: int = DPI, figures: bool = True
+) -> int:
     try:
-        result = build_report(inputs, out, settle=settle)
+        result = build_report(inputs, out, settle=settle, dpi=dpi, figures=figures)
     except ReportError as exc:
         print(f'mmr report: {exc}', file=sys.stderr)
         return 2
@@ -713,12 +726,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=2.0,
         help='settling time left out of the metrics [s] (default 2)',
     )
+    parser.add_argument(
+        '--dpi',
+        type=int,
+        default=DPI,
+        help=f'resolution of the PNG figures [dots per inch] (default {DPI})',
+    )
+    parser.add_argument(
+        '--no-figures',
+        action='store_true',
+        help='only the metrics table and report.md, no figures',
+    )
 
 
 def run_report(args: argparse.Namespace) -> int:
     """``mmr report``: returns the process exit code (2 with one line on stderr on bad input)."""
     out = Path(args.out) if args.out else _default_out(args.inputs)
-    return _report_cli(args.inputs, out, args.settle)
+    return _report_cli(args.inputs, out, args.settle, args.dpi, not args.no_figures)
 
 
 def main(argv: list[str] | None = None) -> int:

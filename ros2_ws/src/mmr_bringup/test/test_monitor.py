@@ -15,6 +15,9 @@ from mmr_bringup.monitor import RunMonitor
 from mmr_control.scenario import Scenario
 from mmr_msgs.msg import CoordinatorStatus
 
+# The monitor is a node: an rclpy context here.
+pytestmark = pytest.mark.system
+
 
 @pytest.fixture
 def monitor(monkeypatch):

@@ -330,6 +330,7 @@ def test_recover_complete_bag_is_a_no_op(tmp_path):
     assert not (path / 'bag.mcap.truncated').exists()
 
 
+@pytest.mark.system
 def test_recover_command_line(tmp_path):
     full = tmp_path / 'full'
     sizes: list[int] = []

@@ -46,6 +46,9 @@ SIGNAL_NAMES = [f'{b}/s_{c}' for b in ('base_link', 'link_1') for c in ('vx', 'w
 ]
 JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
 NAMES_EVERY = 50  # names in the first controller_state and every 50th
+#: Figures are drawn at this resolution [dpi] (the smallest, 2.6 in high, stays above the 200 px
+#: of _check_png); the tests of the metrics and report.md draw none (figures=False).
+LOW_DPI = 80
 
 
 class _Bag:
@@ -381,7 +384,7 @@ def test_metrics_json_equals_the_report_metrics_exactly(tmp_path):
     written = json.loads((run / 'metrics.json').read_text())
     assert written['complete'] is True and written['failure'] is None
     assert written['exit_codes'] == codes
-    res = build_report([run], tmp_path / 'out')
+    res = build_report([run], tmp_path / 'out', figures=False)
     (report,) = res.metrics
     for key, value in report.items():
         assert written[key] == _json(value), key  # exactly: no tolerance
@@ -417,7 +420,7 @@ def test_run_shorter_than_the_settling_time_gives_null_metrics(tmp_path):
     np.testing.assert_allclose(written['duration_s'], 1.49, atol=1e-9)
     # deadline misses of the last controller_state (k = 149) and the sim's last status (k = 140)
     assert written['deadline_misses'] == 4 * 149 // (T - 1) + 5 * 149 // (T - 1)
-    res = build_report([run], tmp_path / 'out')
+    res = build_report([run], tmp_path / 'out', figures=False)
     assert _json(res.metrics[0]) == {k: v for k, v in written.items() if k in res.metrics[0]}
     assert '| position RMS [mm] | n/a |' in res.markdown.read_text()
 
@@ -457,7 +460,7 @@ def _table_columns(md: str) -> list[int]:
 
 def test_report_single_vdc_run(runs, capsys):
     root, (run, tr), _ = runs
-    res = build_report([run], root / 'out_vdc')
+    res = build_report([run], root / 'out_vdc', dpi=LOW_DPI)
     files = {f.file for f in res.figures}
     assert {
         'trajectory_xy.png',
@@ -482,7 +485,7 @@ def test_report_single_vdc_run(runs, capsys):
 
 def test_report_vdc_vs_computed_torque(runs):
     root, (vdc, tr_v), (ct, tr_c) = runs
-    res = build_report([vdc, ct], root / 'out_cmp')
+    res = build_report([vdc, ct], root / 'out_cmp', dpi=LOW_DPI)
     files = [f.file for f in res.figures]
     assert not any(f.startswith('parameters_ch4_sim_computed_torque') for f in files)  # no θ̂
     assert 'signals_ch4_sim_computed_torque_mmr1.png' in files

@@ -19,6 +19,7 @@ CORE = sorted(
 )
 
 
+@pytest.mark.system
 @pytest.mark.parametrize('module', ['mmr_control.vdc', 'mmr_control.laws', *CORE])
 def test_core_module_imports_no_rclpy(module):
     code = (

@@ -109,6 +109,7 @@ def wait_until(pred, timeout: float = 2.0) -> bool:
     return pred()
 
 
+@pytest.mark.system
 def test_core_and_diagnostics_import_no_rclpy():
     code = (
         'import sys, mmr_hw.hw_core, mmr_hw.diagnostics, mmr_hw.hw_config; '
