@@ -18,7 +18,7 @@ import pytest
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from graph_run import mmr_run
+from graph_run import mmr_run, timeout_mark
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -32,7 +32,8 @@ from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_ros.qos import STATUS
 
-pytestmark = pytest.mark.system
+# One run of the graph, limited by its progress (graph_run); pytest-timeout a backstop.
+pytestmark = [pytest.mark.system, timeout_mark(runs=1)]
 
 SCENARIO = 'ros2_ws/src/mmr_bringup/scenarios/ch4_exp.yaml'
 ADDRS = {'mmr1': 0x0013A20040000001, 'mmr2': 0x0013A20040000002}

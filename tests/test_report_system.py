@@ -12,14 +12,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from graph_run import mmr_run
+from graph_run import mmr_run, timeout_mark
 from rosbags.highlevel import AnyReader
 
 from mmr_bringup.report_data import read_run, run_metrics
 from mmr_control.grasp import Grasp
 from mmr_control.scenario import Scenario
 
-pytestmark = pytest.mark.system
+# One run of the graph, limited by its progress (graph_run); pytest-timeout a backstop.
+pytestmark = [pytest.mark.system, timeout_mark(runs=1)]
 
 SETTLE = 2.0
 
