@@ -86,9 +86,12 @@ def _guard(item: pytest.Item):
         (os, 'posix_spawn', 'spawns a process'),
         (os, 'posix_spawnp', 'spawns a process'),
     ]
-    context = sys.modules.get('rclpy.context')
-    if context is not None:
-        patches.append((context.Context, 'init', 'initialises an rclpy context (DDS)'))
+    try:  # imported here, so that a test importing rclpy only in its body is guarded too
+        from rclpy.context import Context
+    except ImportError:  # no ROS 2 on this machine: no context to guard
+        pass
+    else:
+        patches.append((Context, 'init', 'initialises an rclpy context (DDS)'))
     saved = [(obj, name, getattr(obj, name)) for obj, name, _ in patches if hasattr(obj, name)]
     for obj, name, what in patches:
         if hasattr(obj, name):
