@@ -458,6 +458,8 @@ def _table_columns(md: str) -> list[int]:
     return [len(line.strip().strip('|').split('|')) for line in rows]
 
 
+# Draws the 9 figures of one run: ~1 s of CPU each, minutes on an overloaded 2-core machine.
+@pytest.mark.timeout(900)
 def test_report_single_vdc_run(runs, capsys):
     root, (run, tr), _ = runs
     res = build_report([run], root / 'out_vdc', dpi=LOW_DPI)
@@ -483,6 +485,8 @@ def test_report_single_vdc_run(runs, capsys):
     assert err.count('report: figure') == len(files) and 'report: reading' in err
 
 
+# Draws the 14 figures of a comparison: ~1 s of CPU each (see above).
+@pytest.mark.timeout(900)
 def test_report_vdc_vs_computed_torque(runs):
     root, (vdc, tr_v), (ct, tr_c) = runs
     res = build_report([vdc, ct], root / 'out_cmp', dpi=LOW_DPI)
