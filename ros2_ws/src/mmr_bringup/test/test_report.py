@@ -461,28 +461,14 @@ def _table_columns(md: str) -> list[int]:
 # Draws the 9 figures of one run: ~1 s of CPU each, minutes on an overloaded 2-core machine.
 @pytest.mark.timeout(900)
 def test_report_single_vdc_run(runs, capsys):
+    # The figures are drawn (and checked) once, by the comparison below: here the table only.
     root, (run, tr), _ = runs
-    res = build_report([run], root / 'out_vdc', dpi=LOW_DPI)
-    files = {f.file for f in res.figures}
-    assert {
-        'trajectory_xy.png',
-        'trajectory_axes.png',
-        'tracking_errors.png',
-        'internal_forces.png',
-    } <= files
-    assert {
-        'parameters_ch4_sim_vdc_mmr1.png',
-        'efforts_ch4_sim_vdc.png',
-        'signals_ch4_sim_vdc_mmr2.png',
-    } <= files
-    for f in files:
-        _check_png(root / 'out_vdc' / f)
+    res = build_report([run], root / 'out_vdc', dpi=LOW_DPI, figures=False)
+    assert not res.figures
     md = res.markdown.read_text()
-    for f in files:
-        assert f'`{f}`' in md
     assert set(_table_columns(md)) == {2}  # metric + one run
     err = capsys.readouterr().err
-    assert err.count('report: figure') == len(files) and 'report: reading' in err
+    assert 'report: figure' not in err and 'report: reading' in err
 
 
 # Draws the 14 figures of a comparison: ~1 s of CPU each (see above).
@@ -491,6 +477,16 @@ def test_report_vdc_vs_computed_torque(runs):
     root, (vdc, tr_v), (ct, tr_c) = runs
     res = build_report([vdc, ct], root / 'out_cmp', dpi=LOW_DPI)
     files = [f.file for f in res.figures]
+    # Every figure of one run is drawn for each run of a comparison.
+    assert {
+        'trajectory_xy.png',
+        'trajectory_axes.png',
+        'tracking_errors.png',
+        'internal_forces.png',
+        'parameters_ch4_sim_vdc_mmr1.png',
+        'efforts_ch4_sim_vdc.png',
+        'signals_ch4_sim_vdc_mmr2.png',
+    } <= set(files)
     assert not any(f.startswith('parameters_ch4_sim_computed_torque') for f in files)  # no θ̂
     assert 'signals_ch4_sim_computed_torque_mmr1.png' in files
     assert 'efforts_ch4_sim_computed_torque.png' in files
@@ -499,6 +495,8 @@ def test_report_vdc_vs_computed_torque(runs):
     for f in files:
         _check_png(root / 'out_cmp' / f)
     md = res.markdown.read_text()
+    for f in files:
+        assert f'`{f}`' in md
     assert set(_table_columns(md)) == {3}  # metric + two runs
     assert '| law | vdc | computed_torque |' in md
     assert '| deadline misses | 12 | 12 |' in md

@@ -13,6 +13,7 @@ No rclpy here: loading and validating a scenario is pure.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -404,8 +405,13 @@ def load_gain_sets() -> dict[str, dict[str, dict[str, Any]]]:
     Read from ``config/gains.yaml`` of this package (installed share directory, or the source
     tree when running from a checkout).
     """
-    path = _config_dir() / 'gains.yaml'
-    with open(path, encoding='utf-8') as f:
+    return copy.deepcopy(_gain_sets())
+
+
+@functools.cache
+def _gain_sets() -> dict[str, dict[str, dict[str, Any]]]:
+    """``config/gains.yaml``, parsed once per process (callers get a copy)."""
+    with open(_config_dir() / 'gains.yaml', encoding='utf-8') as f:
         return yaml.safe_load(f)
 
 

@@ -10,8 +10,13 @@ import yaml
 
 from mmr_control.scenario import LAWS, Scenario, ScenarioError, load_gain_sets
 
+#: The shipped cooperative-transport scenarios (the formation ones are their own kind).
 SCENARIOS = sorted(
-    (pathlib.Path(__file__).resolve().parents[2] / 'mmr_bringup' / 'scenarios').glob('*.yaml')
+    p
+    for p in (pathlib.Path(__file__).resolve().parents[2] / 'mmr_bringup' / 'scenarios').glob(
+        '*.yaml'
+    )
+    if yaml.safe_load(p.read_text()).get('kind', 'transport') == 'transport'
 )
 BASE = yaml.safe_load(SCENARIOS[[p.stem for p in SCENARIOS].index('ch4_sim')].read_text())
 
