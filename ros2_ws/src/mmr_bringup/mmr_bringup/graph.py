@@ -161,6 +161,34 @@ def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:
     return world
 
 
+def _sim_spec(
+    params: str,
+    robots: int,
+    period: float,
+    world_file: Path | None,
+    realtime: bool,
+    gui: bool,
+    command_timeout: float | None,
+) -> NodeSpec:
+    """The ``sim`` node of any run: its world in ``world_file``, the run's timing and mode."""
+    return NodeSpec(
+        'mmr_sim',
+        'sim',
+        'sim',
+        '/',
+        {
+            'world_file': '' if world_file is None else str(Path(world_file).resolve()),
+            'params': params,
+            'robots': robots,
+            'control_period': period,
+            'mode': 'realtime' if realtime else 'lockstep',
+            'gui': gui,
+            'startup_timeout': STARTUP_TIMEOUT,
+            **({} if command_timeout is None else {'command_timeout': command_timeout}),
+        },
+    )
+
+
 def node_specs(
     scenario: Scenario | FormationScenario,
     backend: str = 'sim',
@@ -220,21 +248,14 @@ def node_specs(
     specs = []
     if backend == 'sim':
         specs.append(
-            NodeSpec(
-                'mmr_sim',
-                'sim',
-                'sim',
-                '/',
-                {
-                    'world_file': '' if world_file is None else str(Path(world_file).resolve()),
-                    'params': scenario.params,
-                    'robots': len(scenario.robots),
-                    'control_period': period,
-                    'mode': 'realtime' if realtime else 'lockstep',
-                    'gui': gui,
-                    'startup_timeout': STARTUP_TIMEOUT,
-                    **({} if command_timeout is None else {'command_timeout': command_timeout}),
-                },
+            _sim_spec(
+                scenario.params,
+                len(scenario.robots),
+                period,
+                world_file,
+                realtime,
+                gui,
+                command_timeout,
             )
         )
     else:
@@ -322,22 +343,7 @@ def formation_node_specs(
     sc = scenario
     period = sc.control_period
     specs = [
-        NodeSpec(
-            'mmr_sim',
-            'sim',
-            'sim',
-            '/',
-            {
-                'world_file': '' if world_file is None else str(Path(world_file).resolve()),
-                'params': sc.params,
-                'robots': len(sc.followers),
-                'control_period': period,
-                'mode': 'realtime' if realtime else 'lockstep',
-                'gui': gui,
-                'startup_timeout': STARTUP_TIMEOUT,
-                **({} if command_timeout is None else {'command_timeout': command_timeout}),
-            },
-        )
+        _sim_spec(sc.params, len(sc.followers), period, world_file, realtime, gui, command_timeout)
     ]
     gains = {k: float(v.default) for k, v in node_spec('leader').items() if k.startswith('gains.')}
     gains.update({f'gains.{k}': float(v) for k, v in sc.leader_gains.items()})

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from mmr_control.rotations import rotation_angle as angle_of
+
 __all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'tracking_metrics']
 
 #: Keys every metrics.json has (null where a run cannot give them).
@@ -45,9 +47,7 @@ _TRACKING_KEYS = (
 
 def rotation_angle(r_des: np.ndarray, r_act: np.ndarray) -> np.ndarray:
     """Angle [rad] of R_d R^T for stacks of rotations, shapes (T, 3, 3) → (T,)."""
-    rel = np.einsum('tij,tkj->tik', r_des, r_act)
-    cos = (np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0
-    return np.arccos(np.clip(cos, -1.0, 1.0))
+    return np.asarray(angle_of(np.einsum('tij,tkj->tik', r_des, r_act)))
 
 
 def _rms(x: np.ndarray) -> float:

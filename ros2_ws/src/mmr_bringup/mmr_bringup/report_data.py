@@ -39,7 +39,9 @@ import numpy as np
 
 from mmr_bringup.metrics import control_chatter, tracking_metrics
 from mmr_control.grasp import Grasp
+from mmr_control.rotations import quat_to_matrix
 from mmr_control.scenario import Scenario, ScenarioError
+from mmr_ros.conversions import stamp_ns
 
 __all__ = [
     'ReportError',
@@ -48,7 +50,6 @@ __all__ = [
     'find_bag',
     'grasp_from_scenario',
     'group_names',
-    'quat_to_matrix',
     'read_run',
     'run_metrics',
     'stderr_progress',
@@ -62,35 +63,6 @@ _OBJECT_TOPICS = ('/object/reference', '/object/state', '/sim/status')
 
 class ReportError(RuntimeError):
     """Input the report cannot use; the message names the path and says why, in one sentence."""
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices of unit quaternions.
-
-    Parameters
-    ----------
-    q : (T, 4) ndarray
-        Quaternions ``(x, y, z, w)`` [-] (ROS order); normalised here.
-
-    Returns
-    -------
-    (T, 3, 3) ndarray
-        ``^wR_o`` per sample.
-    """
-    q = np.asarray(q, dtype=float).reshape(-1, 4)
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - z * w)
-    R[:, 0, 2] = 2 * (x * z + y * w)
-    R[:, 1, 0] = 2 * (x * y + z * w)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - x * w)
-    R[:, 2, 0] = 2 * (x * z - y * w)
-    R[:, 2, 1] = 2 * (y * z + x * w)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
 
 
 def grasp_from_scenario(scenario: Scenario) -> Grasp:
@@ -275,10 +247,6 @@ class RunData:
         return re.sub(r'[^A-Za-z0-9_.-]+', '_', self.label.replace(' / ', '_')).strip('_')
 
 
-def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-
-
 def _robot_key(name: str) -> int:
     return int(name[3:])
 
@@ -398,18 +366,18 @@ def read_run(
                 counts[topic] = counts.get(topic, 0) + 1
                 if topic == '/object/reference':
                     p, o = msg.pose.position, msg.pose.orientation
-                    ref[_stamp(msg)] = (
+                    ref[stamp_ns(msg.header)] = (
                         (p.x, p.y, p.z),
                         (o.x, o.y, o.z, o.w),
                         np.array(msg.internal_force_desired, dtype=float),
                     )
                 elif topic == '/object/state':
                     p, o = msg.pose.position, msg.pose.orientation
-                    state[_stamp(msg)] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+                    state[stamp_ns(msg.header)] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
                 elif topic == '/sim/status':
                     sim.append(
                         (
-                            _stamp(msg),
+                            stamp_ns(msg.header),
                             float(msg.grasp_error_max),
                             float(msg.real_time_factor),
                             int(np.sum(msg.missed_commands)),
@@ -419,17 +387,21 @@ def read_run(
                     robot, kind = _ROBOT_TOPIC.match(topic).groups()
                     if kind == 'ee_wrench':
                         f, n = msg.wrench.force, msg.wrench.torque
-                        wrench.setdefault(robot, {})[_stamp(msg)] = np.array(
+                        wrench.setdefault(robot, {})[stamp_ns(msg.header)] = np.array(
                             [f.x, f.y, f.z, n.x, n.y, n.z]
                         )
                     elif kind == 'effort_command':
                         effort.setdefault(robot, []).append(
-                            (_stamp(msg), np.array(msg.effort, dtype=float), list(msg.name))
+                            (
+                                stamp_ns(msg.header),
+                                np.array(msg.effort, dtype=float),
+                                list(msg.name),
+                            )
                         )
                     else:
                         ctrl.setdefault(robot, []).append(
                             (
-                                _stamp(msg),
+                                stamp_ns(msg.header),
                                 msg.law,
                                 np.array(msg.signals, dtype=float),
                                 list(msg.signal_names),

@@ -26,11 +26,11 @@ from mmr_bringup.report import build_report
 from mmr_bringup.report_data import (
     ReportError,
     find_bag,
-    quat_to_matrix,
     read_run,
     run_metrics,
 )
 from mmr_control.grasp import Grasp
+from mmr_control.rotations import quat_to_matrix
 from mmr_control.scenario import Scenario
 
 DT = 0.01  # sample period of the synthetic run [s]

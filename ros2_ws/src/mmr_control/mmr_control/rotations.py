@@ -61,10 +61,10 @@ def rpy_to_quat(rpy: Sequence[float]) -> tuple[float, float, float, float]:
 def quat_to_matrix(q: np.ndarray | Sequence[float]) -> np.ndarray:
     """Rotation matrices of quaternions (x, y, z, w), normalised here.
 
-    ``q`` (4,) gives (3, 3); (T, 4) gives (T, 3, 3).
+    ``q`` (4,) gives (3, 3); (T, 4) gives (T, 3, 3) (an empty list gives (0, 3, 3)).
     """
     q = np.asarray(q, dtype=float)
-    single = q.ndim == 1
+    single = q.shape == (4,)
     q = q.reshape(-1, 4)
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     x, y, z, w = q.T

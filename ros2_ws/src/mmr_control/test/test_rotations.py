@@ -49,3 +49,7 @@ def test_stacks_rot_z_and_angles():
     expect = [np.linalg.norm(pin.log3(R)) for R in Rs]
     np.testing.assert_allclose(angles, expect, atol=1e-7)
     assert rotation_angle(rot_z(0.3)) == pytest.approx(0.3)
+
+
+def test_no_quaternions_give_no_matrices():
+    assert quat_to_matrix(np.array([])).shape == (0, 3, 3)

@@ -36,8 +36,8 @@ import pinocchio as pin
 from mmr_control.actuator import THETA_A_NAMES
 from mmr_control.grasp import Grasp
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ContactReferences
-from mmr_control.rigid_body import THETA_NAMES
+from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
+from mmr_control.rigid_body import GRAVITY, THETA_NAMES, RigidBodyParams
 from mmr_control.trajectory import TrajectorySample
 from mmr_control.vdc import MMRVDC
 from mmr_description import ACTUATED_JOINTS, LINKS
@@ -366,3 +366,30 @@ class VDCEstimates:
         if self.theta_a is not None:
             names += [f'{j}/{p}' for j in ACTUATED_JOINTS for p in THETA_A_NAMES]
         return names
+
+
+class GainedObjectController(TunableGains, ObjectController):
+    """The object level of Ch. 4.4 (:class:`~mmr_control.object_control.ObjectController`)
+    with the gains of law :attr:`law` (``ObjectControlGains.for_law``), tunable while running.
+
+    Subclasses set ``law`` and the gain names of :class:`TunableGains`.
+    """
+
+    law: ClassVar[str] = ''
+
+    def __init__(
+        self,
+        grasp_placements,
+        object_params: RigidBodyParams,
+        gains: Mapping[str, float],
+        internal_force_desired: np.ndarray,
+        gravity: np.ndarray = GRAVITY,
+    ) -> None:
+        attrs = self.gain_attributes(gains)
+        ObjectController.__init__(
+            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
+        )
+        self.init_gains(gains)
+
+    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
+        return {'gains': ObjectControlGains.for_law(self.law, gains)}

@@ -15,22 +15,20 @@ No rclpy.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from mmr_control.laws.base import (
+    GainedObjectController,
     GraspLaw,
     RobotReference,
     RobotState,
-    TunableGains,
     grasp_frame_error,
 )
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ObjectControlGains, ObjectController
-from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 
 __all__ = [
     'ComputedTorqueController',
@@ -91,29 +89,13 @@ class ComputedTorqueController(GraspLaw):
         return self.tau
 
 
-class ComputedTorqueObjectPolicy(TunableGains, ObjectController):
+class ComputedTorqueObjectPolicy(GainedObjectController):
     """The baseline's object level: nominal feedforward only (module docstring).
 
     It has no gains of its own; ``set_gains`` checks and ignores the robot level's.
     """
 
+    law = 'computed_torque'
     gain_names = OBJECT_GAINS
     other_gain_names = ROBOT_GAINS
     positive_gains = REQUIRED
-
-    def __init__(
-        self,
-        grasp_placements: Sequence[pin.SE3],
-        object_params: RigidBodyParams,
-        gains: Mapping[str, float],
-        internal_force_desired: np.ndarray,
-        gravity: np.ndarray = GRAVITY,
-    ) -> None:
-        attrs = self.gain_attributes(gains)
-        ObjectController.__init__(
-            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
-        )
-        self.init_gains(gains)
-
-    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
-        return {'gains': ObjectControlGains.for_law('computed_torque', gains)}

@@ -15,23 +15,20 @@ No rclpy.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from mmr_control.laws.base import (
+    GainedObjectController,
     GraspLaw,
     RobotReference,
     RobotState,
-    TunableGains,
     VDCEstimates,
     platform_rotation,
 )
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ObjectControlGains, ObjectController
-from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 from mmr_description import ACTUATED_JOINTS, LINKS
 
 __all__ = ['VDCRobotController', 'VDCObjectPolicy', 'ROBOT_GAINS', 'OBJECT_GAINS', 'REQUIRED']
@@ -105,7 +102,7 @@ class VDCRobotController(VDCEstimates, GraspLaw):
         return self.tau
 
 
-class VDCObjectPolicy(TunableGains, ObjectController):
+class VDCObjectPolicy(GainedObjectController):
     """The object level of Ch. 4.4, (4.15)-(4.20) (:class:`ObjectController`).
 
     Parameters
@@ -117,23 +114,7 @@ class VDCObjectPolicy(TunableGains, ObjectController):
         ``lambda_f`` [1/s] (4.17).
     """
 
+    law = 'vdc'
     gain_names = OBJECT_GAINS
     other_gain_names = ROBOT_GAINS
     positive_gains = REQUIRED
-
-    def __init__(
-        self,
-        grasp_placements: Sequence[pin.SE3],
-        object_params: RigidBodyParams,
-        gains: Mapping[str, float],
-        internal_force_desired: np.ndarray,
-        gravity: np.ndarray = GRAVITY,
-    ) -> None:
-        attrs = self.gain_attributes(gains)
-        ObjectController.__init__(
-            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
-        )
-        self.init_gains(gains)
-
-    def gain_attributes(self, gains: Mapping[str, Any]) -> dict[str, Any]:
-        return {'gains': ObjectControlGains.for_law('vdc', gains)}
