@@ -130,12 +130,22 @@ class DynamixelBus:
         self.is_open = False
 
     # -- transport ---------------------------------------------------------------------------
-    def open(self) -> None:
-        """Open the port and ping every servo (DynamixelCommError names a silent one)."""
+    def open(self, attempts: int = 3) -> None:
+        """Open the port and ping every servo (DynamixelCommError names a silent one).
+
+        Each servo's model number is read up to ``attempts`` times, as the start-up writes
+        (:meth:`enable_torque_mode`): one lost status packet is not a missing servo.
+        """
         self._port.setupPort(0)
         self.is_open = True
         for i in self.ids:
-            model = self._call(self._ph.read2ByteTxRx, i, mx64.MODEL_NUMBER[0])
+            for k in range(attempts):
+                try:
+                    model = self._call(self._ph.read2ByteTxRx, i, mx64.MODEL_NUMBER[0])
+                    break
+                except DynamixelCommError:
+                    if k == attempts - 1:
+                        raise
             if model != mx64.MODEL_NUMBER_MX64:
                 raise DynamixelCommError(
                     f'servo {i}: model number {model}, expected MX-64 ({mx64.MODEL_NUMBER_MX64})'

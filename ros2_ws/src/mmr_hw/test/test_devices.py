@@ -181,3 +181,15 @@ def test_disable_retries_a_lost_status_packet_and_reports_a_dead_servo(arm):
     assert len(failures) == 1 and failures[0].startswith('servo 1 addr 71')
     writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03]
     assert writes[-1] == (max(emu.servos), 24)
+
+
+def test_open_retries_a_lost_status_packet_and_names_a_silent_servo(arm):
+    bus, emu, dev = arm
+    bus.close()
+    emu.drop_next(2)  # the first two answers to the model-number read lost: tried again
+    bus.open()
+    assert bus.comm_errors == 2
+    bus.close()
+    emu.drop_next(3)  # three in a row: that servo is not there
+    with pytest.raises(DynamixelCommError, match='no status packet'):
+        bus.open()
