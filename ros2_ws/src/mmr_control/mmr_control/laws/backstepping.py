@@ -67,17 +67,17 @@ from typing import Any
 import numpy as np
 
 from mmr_control.laws.base import (
+    GainedObjectController,
     GraspLaw,
     RobotReference,
     RobotState,
-    TunableGains,
     VDCEstimates,
     diag6,
     grasp_frame_error,
     platform_rotation,
 )
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
+from mmr_control.object_control import ContactReferences, ObjectControlGains
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 from mmr_control.vdc import MMRVDC
 from mmr_description import ACTUATED_JOINTS, LINKS
@@ -255,7 +255,7 @@ class BacksteppingRobotController(VDCEstimates, GraspLaw):
         return self.tau
 
 
-class BacksteppingObjectPolicy(TunableGains, ObjectController):
+class BacksteppingObjectPolicy(GainedObjectController):
     """The object level of Ch. 6.3: (6.15), (6.16), (6.18)–(6.22) (module docstring).
 
     Parameters
@@ -281,11 +281,7 @@ class BacksteppingObjectPolicy(TunableGains, ObjectController):
         internal_force_desired: np.ndarray,
         gravity: np.ndarray = GRAVITY,
     ) -> None:
-        attrs = self.gain_attributes(gains)
-        ObjectController.__init__(
-            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
-        )
-        self.init_gains(gains)
+        super().__init__(grasp_placements, object_params, gains, internal_force_desired, gravity)
         self.e1_o = np.zeros(6)
         self.e2_o = np.zeros(6)
 

@@ -44,16 +44,16 @@ from typing import Any
 import numpy as np
 
 from mmr_control.laws.base import (
+    GainedObjectController,
     GraspLaw,
     RobotReference,
     RobotState,
-    TunableGains,
     VDCEstimates,
     diag6,
     platform_rotation,
 )
 from mmr_control.model import MMRModel
-from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
+from mmr_control.object_control import ContactReferences, ObjectControlGains
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
 
 __all__ = [
@@ -125,7 +125,7 @@ class VDCLyapunovRobotController(VDCEstimates, GraspLaw):
         return self.tau
 
 
-class VDCLyapunovObjectPolicy(TunableGains, ObjectController):
+class VDCLyapunovObjectPolicy(GainedObjectController):
     """The object level of Ch. 5.4: (5.11), (5.15), (5.18), (5.29) (module docstring).
 
     Parameters
@@ -148,11 +148,7 @@ class VDCLyapunovObjectPolicy(TunableGains, ObjectController):
         internal_force_desired: np.ndarray,
         gravity: np.ndarray = GRAVITY,
     ) -> None:
-        attrs = self.gain_attributes(gains)
-        ObjectController.__init__(
-            self, grasp_placements, object_params, attrs['gains'], internal_force_desired, gravity
-        )
-        self.init_gains(gains)
+        super().__init__(grasp_placements, object_params, gains, internal_force_desired, gravity)
         # The (4.17) filter starts at the reference (zero error, zero commanded squeeze), not at
         # the first measurement: from 0 the first period would command K_p F_I^d at once.
         self.F_int_filt = self.F_int_d.copy()
