@@ -31,3 +31,4 @@ demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics ta
 
 clean:  ## remove build outputs (keeps .venv)
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log
+	find ros2_ws/src -name '*.so' -delete

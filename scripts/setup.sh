@@ -98,7 +98,8 @@ mkdir -p "$WS/build"
 CHANGED=()
 for pkg_xml in "$WS"/src/*/package.xml; do
   pkg_dir="$(dirname "$pkg_xml")"; pkg="$(basename "$pkg_dir")"
-  sum="$(cd "$pkg_dir" && find . -type f -not -path '*/__pycache__/*' -not -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
+  # (*.so: extension modules that colcon's --symlink-install builds in place, e.g. mmr_control's)
+  sum="$(cd "$pkg_dir" && find . -type f -not -path '*/__pycache__/*' -not -name '*.pyc' -not -name '*.so' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
   if [ "$(cat "$WS/build/.mmr-src-$pkg.sha256" 2>/dev/null)" != "$sum" ] || [ ! -d "$WS/install/$pkg" ]; then
     CHANGED+=("$pkg")
   fi

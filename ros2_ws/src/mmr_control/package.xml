@@ -7,6 +7,8 @@
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 
+  <build_depend>python3-dev</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>mmr_ros</exec_depend>
   <exec_depend>mmr_msgs</exec_depend>

@@ -1,7 +1,7 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = 'mmr_control'
 
@@ -19,8 +19,18 @@ setup(
         ('share/' + package_name + '/urdf', glob('urdf/*')),
         ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
     ],
+    # The compiled VDC evaluation (mmr_control.vdc_fast): plain C against Python.h, no numpy
+    # headers (it reads arrays through the buffer protocol). Built in place by colcon's
+    # --symlink-install (setup.py develop), into build/ otherwise.
+    ext_modules=[
+        Extension(
+            f'{package_name}._vdc_core',
+            sources=[f'{package_name}/_vdc_core.c'],
+            extra_compile_args=['-O2', '-std=c99', '-fno-fast-math'],
+        )
+    ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='mmr engineers',
     maintainer_email='eng@mmr.local',
     description='VDC control library (numpy/pinocchio) and the coordinator and controller nodes.',

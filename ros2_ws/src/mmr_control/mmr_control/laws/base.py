@@ -40,6 +40,7 @@ from mmr_control.object_control import ContactReferences, ObjectControlGains, Ob
 from mmr_control.rigid_body import GRAVITY, THETA_NAMES, RigidBodyParams
 from mmr_control.trajectory import TrajectorySample
 from mmr_control.vdc import MMRVDC
+from mmr_control.vdc_fast import FastMMRVDC
 from mmr_description import ACTUATED_JOINTS, LINKS
 
 __all__ = [
@@ -324,7 +325,9 @@ class VDCEstimates:
     """The VDC parameter estimates of one robot: θ̂_B (n + 1, 13), optionally θ̂_a (n, 4).
 
     Rows of θ̂_B are [platform, joints in ``ACTUATED_JOINTS`` order] (the order of
-    :meth:`MMRVDC.evaluate`); θ̂_B starts at the nominal model's parameters, θ̂_a at zero.
+    :meth:`MMRVDC.evaluate`); θ̂_B starts at the nominal model's parameters, θ̂_a at zero. The
+    VDC core is :class:`~mmr_control.vdc_fast.FastMMRVDC` (the compiled evaluation; the same
+    results as :class:`~mmr_control.vdc.MMRVDC`, its tree in ``ACTUATED_JOINTS`` order).
     """
 
     vdc: MMRVDC
@@ -334,7 +337,7 @@ class VDCEstimates:
 
     def init_estimates(self, model: MMRModel, actuators: bool = True) -> None:
         """Build the VDC core of ``model`` and the initial estimates."""
-        self.vdc = MMRVDC.from_model(model)
+        self.vdc = FastMMRVDC.from_model(model)
         n = self.vdc.n
         self.theta = self.vdc.true_theta().copy()  # (n + 1, 13): platform, then joint order
         self.theta_nominal = self.theta.copy()
@@ -349,7 +352,8 @@ class VDCEstimates:
 
     def adapt_bodies(self, rate: float, s_B: np.ndarray) -> None:
         """``θ̂_B += rate · Y_Bᵀ s_B`` per body, ``rate = dt ρ`` [s]: (4.21), (5.28), (6.26)."""
-        self.theta += rate * np.einsum('bij,bi->bj', self.vdc.tree.Y[self.body_rows], s_B)
+        Y = self.vdc.tree.Y[self.body_rows]
+        self.theta += rate * np.matmul(s_B[:, None, :], Y)[:, 0, :]  # Y_Bᵀ s_B per body
 
     def adapt_actuators(self, rate: float, s_a: np.ndarray) -> None:
         """``θ̂_a += rate · Y_aᵀ s_a`` per actuator, ``rate = dt ρ_a`` [s]: (4.23), (6.29)."""
