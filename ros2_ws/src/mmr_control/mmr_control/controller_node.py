@@ -42,6 +42,7 @@ from mmr_msgs.msg import ContactReference, ControllerState, JointEffortCommand
 from mmr_ros import qos
 from mmr_ros.conversions import (
     array_to_wrench,
+    float64_sequence,
     joint_arrays,
     pose_to_se3,
     set_stamp_ns,
@@ -55,6 +56,8 @@ from mmr_ros.params import declare, on_change
 
 #: theta_names is sent with every this many controller_state messages (and the first).
 _NAMES_EVERY = 200
+_JOINT_NAMES = list(ACTUATED_JOINTS)
+_INDEX = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
 
 
 class ControllerNode(Node):
@@ -75,7 +78,7 @@ class ControllerNode(Node):
             self.law_name, MMRModel.from_parameter_set(p['params']), gains
         )
         on_change(self, self.gain_specs, self._set_gains, VALIDATORS)
-        self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
+        self._index = _INDEX
         self._inbox = PeriodInbox(('joint_states', 'odom', 'contact_reference'), self.period_ns)
         self._wrench: WrenchStamped | None = None
         # The force observer runs on every new joint state (its applied efforts are the torque
@@ -92,6 +95,8 @@ class ControllerNode(Node):
         self.deadline_misses = 0
         self._steps = 0
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
+        self._cmd_msg = JointEffortCommand()  # filled and published every period
+        self._state_msg = ControllerState()
         self._pub_state = self.create_publisher(
             ControllerState, 'controller_state', qos.CONTROLLER_STATE
         )
@@ -149,17 +154,9 @@ class ControllerNode(Node):
 
     def _observe(self, ns: int, js: JointState, odom: Odometry) -> None:
         """One force-observer sample: η = (v, ω) of the odometry and the arm rates."""
-        q, qd = joint_arrays(js, self._index)
-        tw = odom.twist.twist
-        eta = np.concatenate([[tw.linear.x, tw.angular.z], qd[2:]])
-        tau = _efforts(js, self._index)
         dt = self.period if self._obs_ns is None else (ns - self._obs_ns) * 1e-9
-        F = self.observer.update(q, eta, self._last_tau if tau is None else tau, dt)
+        m = observer_sample(self.observer, js, odom, self._last_tau, dt, ns, self.robot)
         self._obs_ns = ns
-        m = WrenchStamped()
-        set_stamp_ns(m.header, ns)
-        m.header.frame_id = f'{self.robot}/grasp'
-        array_to_wrench(F, m.wrench)
         self._estimate = m
         self._pub_estimate.publish(m)
 
@@ -176,57 +173,133 @@ class ControllerNode(Node):
     # -- the law ----------------------------------------------------------------------------------
     def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:
         t0 = time.perf_counter()
-        q, qd = joint_arrays(js, self._index)
-        p = odom.pose.pose
-        base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
-        ref = RobotReference(
-            twist_required=twist_to_array(ref_msg.twist_required),
-            twist_required_dot=twist_to_array(ref_msg.twist_required_dot),
-            wrench_required=wrench_to_array(ref_msg.wrench_required),
-            twist_desired=twist_to_array(ref_msg.twist_desired),
-            twist_desired_dot=twist_to_array(ref_msg.twist_desired_dot),
-            pose_desired=pose_to_se3(ref_msg.pose_desired),
-        )
-        tau = self.law.step(RobotState(base, q, qd), ref, self.period)
+        state, ref = period_inputs(js, odom, ref_msg)
+        tau = self.law.step(state, ref, self.period)
         self._last_tau = np.asarray(tau, dtype=float).copy()
-        cmd = JointEffortCommand()
-        set_stamp_ns(cmd.header, ns)
-        cmd.step = k
-        cmd.name = list(ACTUATED_JOINTS)
-        cmd.effort = [float(x) for x in tau]
-        self._pub_cmd.publish(cmd)
+        self._pub_cmd.publish(effort_command(k, ns, tau, self._cmd_msg))
         compute = time.perf_counter() - t0
         if compute > self.period:
             self.deadline_misses += 1
         self._publish_state(k, ns, ref, compute)
 
     def _publish_state(self, k: int, ns: int, ref: RobotReference, compute: float) -> None:
-        m = ControllerState()
-        set_stamp_ns(m.header, ns)
-        m.step = k
-        m.law = self.law_name
-        e = self.law.pose_error
-        m.position_error = [float(x) for x in e[:3]]
-        m.orientation_error = [float(x) for x in e[3:]]
-        m.signals = [float(x) for x in self.law.signals]
-        m.signal_names = list(self.law.signal_names) if self._steps % _NAMES_EVERY == 0 else []
         # The wrench error against the source the coordinator uses (wrench_source).
         w = self._estimate if self.wrench_source == 'observer' else self._wrench
-        if w is not None:
-            m.wrench_error = [float(x) for x in ref.wrench_required - wrench_to_array(w.wrench)]
-        th = self.law.theta_hat()
-        m.theta_hat = [float(x) for x in th]
-        m.theta_names = self.law.theta_names() if self._steps % _NAMES_EVERY == 0 else []
-        m.compute_time = compute
-        m.deadline_misses = self.deadline_misses
+        m = controller_state(
+            k,
+            ns,
+            self.law_name,
+            self.law,
+            ref,
+            None if w is None else w.wrench,
+            compute,
+            self.deadline_misses,
+            self._steps % _NAMES_EVERY == 0,
+            self._state_msg,
+        )
         self._pub_state.publish(m)
         self._steps += 1
+
+
+# -- one control period without rclpy: what the node does with messages (bench_controller.py) --
+
+
+def period_inputs(js: JointState, odom: Odometry, ref_msg) -> tuple[RobotState, RobotReference]:
+    """The law's inputs of one period: joint state and odometry, and the contact reference."""
+    q, qd = joint_arrays(js, _INDEX, _JOINT_NAMES)
+    p = odom.pose.pose
+    base = np.array([p.position.x, p.position.y, yaw_of_quaternion(p.orientation)])
+    ref = RobotReference(
+        twist_required=twist_to_array(ref_msg.twist_required),
+        twist_required_dot=twist_to_array(ref_msg.twist_required_dot),
+        wrench_required=wrench_to_array(ref_msg.wrench_required),
+        twist_desired=twist_to_array(ref_msg.twist_desired),
+        twist_desired_dot=twist_to_array(ref_msg.twist_desired_dot),
+        pose_desired=pose_to_se3(ref_msg.pose_desired),
+    )
+    return RobotState(base, q, qd), ref
+
+
+def observer_sample(
+    observer: ForceObserver,
+    js: JointState,
+    odom: Odometry,
+    last_tau: np.ndarray,
+    dt: float,
+    ns: int,
+    robot: str,
+) -> WrenchStamped:
+    """One force-observer update (η = (v, ω) of the odometry and the arm rates; the joint
+    state's efforts, else ``last_tau``) and its ``ee_wrench_estimate`` message."""
+    q, qd = joint_arrays(js, _INDEX, _JOINT_NAMES)
+    tw = odom.twist.twist
+    eta = np.concatenate([[tw.linear.x, tw.angular.z], qd[2:]])
+    tau = _efforts(js, _INDEX)
+    F = observer.update(q, eta, last_tau if tau is None else tau, dt)
+    m = WrenchStamped()
+    set_stamp_ns(m.header, ns)
+    m.header.frame_id = f'{robot}/grasp'
+    array_to_wrench(F, m.wrench)
+    return m
+
+
+def effort_command(
+    k: int, ns: int, tau: np.ndarray, out: JointEffortCommand | None = None
+) -> JointEffortCommand:
+    """``effort_command`` of period k (stamp ``ns``): the torques in ACTUATED_JOINTS order.
+
+    ``out``: a message to fill instead of a new one (``publish`` serialises at once, so the node
+    fills the same one every period; building one costs more than the VDC evaluation).
+    """
+    cmd = JointEffortCommand() if out is None else out
+    set_stamp_ns(cmd.header, ns)
+    cmd.step = k
+    cmd.name = list(_JOINT_NAMES)
+    cmd.effort = float64_sequence(tau)
+    return cmd
+
+
+def controller_state(
+    k: int,
+    ns: int,
+    law_name: str,
+    law,
+    ref: RobotReference,
+    wrench,
+    compute: float,
+    deadline_misses: int,
+    with_names: bool,
+    out: ControllerState | None = None,
+) -> ControllerState:
+    """``controller_state`` of period k: the law's errors, signals, estimates; ``wrench`` the
+    measured or estimated contact wrench (a geometry_msgs Wrench, or None); ``out`` as in
+    :func:`effort_command`."""
+    m = ControllerState() if out is None else out
+    set_stamp_ns(m.header, ns)
+    m.step = k
+    m.law = law_name
+    e = np.asarray(law.pose_error, dtype=float)
+    m.position_error = e[:3].copy()
+    m.orientation_error = e[3:6].copy()
+    m.signals = float64_sequence(law.signals)
+    m.signal_names = list(law.signal_names) if with_names else []
+    m.wrench_error = (
+        np.zeros(6) if wrench is None else ref.wrench_required - wrench_to_array(wrench)
+    )
+    m.theta_hat = float64_sequence(law.theta_hat())
+    m.theta_names = law.theta_names() if with_names else []
+    m.compute_time = compute
+    m.deadline_misses = deadline_misses
+    return m
 
 
 def _efforts(js: JointState, index: dict[str, int]) -> np.ndarray | None:
     """Applied efforts [N·m] in ``index`` order, or None unless every joint has a finite one."""
     if len(js.effort) != len(js.name):
         return None
+    if index is _INDEX and js.name == _JOINT_NAMES:  # the backends' order: copied whole
+        tau = np.array(js.effort, dtype=float)
+        return tau if np.all(np.isfinite(tau)) else None
     tau = np.full(len(index), np.nan)
     for name, e in zip(js.name, js.effort, strict=True):
         i = index.get(name)

@@ -62,6 +62,7 @@ stable for every K_I T > 0, with the pole 1/(1 + K_I T) (≈ e^{−K_I T}).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -172,10 +173,16 @@ def reduced_dynamics(
     S = model.velocity_map(q, layout) if S is None else S
     m, d = model.model, model.data
     M = pin.crba(m, d, q)
-    M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle
+    M = np.where(_upper(m.nv), M, M.T)  # crba fills the upper triangle (np.triu: 10 µs a call)
     C = pin.computeCoriolisMatrix(m, d, q, S @ eta)
     g = pin.computeGeneralizedGravity(m, d, q)
     return S.T @ M @ S, S.T @ C @ S, S.T @ g
+
+
+@lru_cache(maxsize=8)
+def _upper(n: int) -> np.ndarray:
+    """The upper triangle (diagonal included) of an n × n matrix, as a mask."""
+    return np.triu(np.ones((n, n), dtype=bool))
 
 
 class ForceObserver:

@@ -148,6 +148,17 @@ class MMRModel:
         """Indices (3,) of the planar root velocity ``(v_x, v_y, ω)`` in pinocchio ``v``."""
         self._grasp_id = self.model.getFrameId(GRASP_FRAME)
         self._init_wheels(links, joints)
+        # Precomputed for the control period (configuration, velocity_map, grasp Jacobian).
+        self._q_neutral = pin.neutral(self.model)
+        self._iq_root = self.model.joints[self._root].idx_q
+        two = [k for k, n in enumerate(ACTUATED_JOINTS) if self._q_len[n] == 2]
+        one = [k for k, n in enumerate(ACTUATED_JOINTS) if self._q_len[n] != 2]
+        self._k_two = np.array(two, dtype=int)  # actuated joints stored as (cos, sin)
+        self._iq_cos = np.array([self._q_idx[ACTUATED_JOINTS[k]] for k in two], dtype=int)
+        self._iq_sin = self._iq_cos + 1
+        self._k_one = np.array(one, dtype=int)  # actuated joints stored as the angle
+        self._iq_one = np.array([self._q_idx[ACTUATED_JOINTS[k]] for k in one], dtype=int)
+        self._S = {eta: self._velocity_map(eta) for eta in ETA_LAYOUTS}
 
     @classmethod
     def from_parameter_set(cls, params: str = 'thesis_sim') -> MMRModel:
@@ -288,15 +299,13 @@ class MMRModel:
         """
         b = self._check_vec(base_xyphi, 3, 'base pose (x, y, phi)')
         qj = self._check_vec(q_joints, len(ACTUATED_JOINTS), 'actuated joint angles')
-        q = pin.neutral(self.model)
-        iq = self.model.joints[self._root].idx_q
+        q = self._q_neutral.copy()
+        iq = self._iq_root
         q[iq : iq + 4] = [b[0], b[1], np.cos(b[2]), np.sin(b[2])]
-        for name, angle in zip(ACTUATED_JOINTS, qj, strict=True):
-            i = self._q_idx[name]
-            if self._q_len[name] == 2:
-                q[i : i + 2] = [np.cos(angle), np.sin(angle)]
-            else:
-                q[i] = angle
+        two = qj[self._k_two]
+        q[self._iq_cos] = np.cos(two)
+        q[self._iq_sin] = np.sin(two)
+        q[self._iq_one] = qj[self._k_one]
         return q
 
     def split_configuration(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -367,6 +376,10 @@ class MMRModel:
         """
         self.check_configuration(q)
         self._check_eta(eta)
+        return self._S[eta].copy()
+
+    def _velocity_map(self, eta: str) -> np.ndarray:
+        """S of :meth:`velocity_map` (constant in the body-frame planar root), built once."""
         S = np.zeros((self.nv, 6))
         if eta == 'wheels':
             u_from_eta = np.hstack([self._u_from_w, np.zeros((2, 4))])
@@ -413,7 +426,20 @@ class MMRModel:
         with the grasp twist ``[v; ω]`` [m/s, rad/s] expressed in the grasp frame {T_ie}.
         Square and invertible away from singularities (Remark 7.1: non-redundant MMR).
         """
-        return self.frame_jacobian_eta(GRASP_FRAME, q, eta)
+        q = self.check_configuration(q)
+        self._check_eta(eta)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self._grasp_id, pin.LOCAL)
+        return J @ self._S[eta]
+
+    def grasp_jacobian_and_placement(
+        self, q: ArrayLike, eta: str = 'wheels'
+    ) -> tuple[np.ndarray, pin.SE3]:
+        """:meth:`grasp_jacobian_eta` and the grasp frame's world placement ``oMf`` (the values
+        of :meth:`frame_placement` ``('grasp', q)``), with the joint placements only."""
+        q = self.check_configuration(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        oMf = pin.updateFramePlacement(self.model, self.data, self._grasp_id).copy()
+        return self.grasp_jacobian_eta(q, eta), oMf
 
     # ------------------------------------------------------------------ inverse kinematics
     def solve_grasp_configuration(

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -21,6 +22,7 @@ __all__ = [
     'array_to_wrench',
     'yaw_of_quaternion',
     'joint_arrays',
+    'float64_sequence',
 ]
 
 
@@ -83,10 +85,22 @@ def yaw_of_quaternion(o) -> float:
     return math.atan2(2.0 * (o.w * o.z + o.x * o.y), 1.0 - 2.0 * (o.y * o.y + o.z * o.z))
 
 
-def joint_arrays(js, index: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
+def joint_arrays(
+    js, index: dict[str, int], names: list[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Positions [rad] and rates [rad/s] of a sensor_msgs JointState, in the order of ``index``
     (joint name → slot, e.g. ACTUATED_JOINTS); joints not in ``index`` are ignored, missing ones 0.
+
+    ``names``: ``list(index)``, if the caller keeps it: a state whose names are exactly those
+    (the sim's and the hw node's) is then copied whole instead of joint by joint (same values).
     """
+    if (
+        names is not None
+        and js.name == names
+        and len(js.position) == len(names)
+        and len(js.velocity) == len(names)
+    ):
+        return np.array(js.position, dtype=float), np.array(js.velocity, dtype=float)
     q = np.zeros(len(index))
     qd = np.zeros(len(index))
     for name, pos, vel in zip(js.name, js.position, js.velocity, strict=False):
@@ -94,3 +108,12 @@ def joint_arrays(js, index: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
         if i is not None:
             q[i], qd[i] = pos, vel
     return q, qd
+
+
+def float64_sequence(x: np.ndarray) -> array.array:
+    """An array as the ``array.array('d')`` a ``float64[]`` message field holds.
+
+    The generated setter takes it as it is; a list of floats is checked value by value (type and
+    range), which for a hundred values costs more than the control law.
+    """
+    return array.array('d', np.ascontiguousarray(x, dtype=float).tobytes())

@@ -247,19 +247,31 @@ def grasp_kinematics(
     ``V_grasp = J η`` (4.9)/(4.18) with η the joint rates; ``J̇ = (J(q ⊕ ε S η) − J(q)) / ε``
     along the motion (ε = :data:`JDOT_EPS`).
     """
+    return _grasp_kinematics(model, state)[:3]
+
+
+def _grasp_kinematics(
+    model: MMRModel, state: RobotState
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, pin.SE3]:
+    """:func:`grasp_kinematics` and the grasp placement at q (its forward kinematics)."""
     q = model.configuration(state.base, state.q)
-    J = model.grasp_jacobian_eta(q)  # (4.9)/(4.18), grasp twist from η = joint rates
+    # (4.9)/(4.18), grasp twist from η = joint rates
+    J, actual = model.grasp_jacobian_and_placement(q)
     v = model.velocity_map(q) @ state.qd  # pinocchio v = S η
     J_eps = model.grasp_jacobian_eta(pin.integrate(model.model, q, v * JDOT_EPS))
     Jdot = (J_eps - J) / JDOT_EPS
-    return q, J, Jdot
+    return q, J, Jdot, actual
 
 
 def grasp_pose_error(
-    model: MMRModel, q: np.ndarray, desired: pin.SE3
+    model: MMRModel, q: np.ndarray, desired: pin.SE3, actual: pin.SE3 | None = None
 ) -> tuple[pin.SE3, np.ndarray]:
-    """The actual grasp placement and the world-frame error ``[p_d − p; log(R_d Rᵀ)]`` (6,)."""
-    actual = model.frame_placement('grasp', q)
+    """The actual grasp placement and the world-frame error ``[p_d − p; log(R_d Rᵀ)]`` (6,).
+
+    ``actual``: the grasp placement at ``q`` if already at hand (else computed).
+    """
+    if actual is None:
+        actual = model.frame_placement('grasp', q)
     error = np.concatenate(
         [
             desired.translation - actual.translation,
@@ -304,14 +316,19 @@ class GraspLaw(TunableGains):
         self.signals = np.zeros(0)
         self.signal_names: tuple[str, ...] = ()
         self.pose_error = np.zeros(6)  # world-frame [position; orientation] of the grasp
+        self._grasp_at: tuple[np.ndarray, pin.SE3] | None = None  # (q, grasp placement at q)
 
     def kinematics(self, state: RobotState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """q, J, J̇ of the state (:func:`grasp_kinematics`)."""
-        return grasp_kinematics(self.model, state)
+        """q, J, J̇ of the state (:func:`grasp_kinematics`); keeps the grasp placement at q."""
+        q, J, Jdot, actual = _grasp_kinematics(self.model, state)
+        self._grasp_at = (q, actual)
+        return q, J, Jdot
 
     def grasp_error(self, q: np.ndarray, desired: pin.SE3) -> pin.SE3:
         """The actual grasp placement; sets :attr:`pose_error` (:func:`grasp_pose_error`)."""
-        actual, self.pose_error = grasp_pose_error(self.model, q, desired)
+        at = self._grasp_at
+        actual = at[1] if at is not None and at[0] is q else None  # q of the last kinematics
+        actual, self.pose_error = grasp_pose_error(self.model, q, desired, actual)
         return actual
 
     def theta_hat(self) -> np.ndarray:
@@ -342,22 +359,31 @@ class VDCEstimates:
         self.theta = self.vdc.true_theta().copy()  # (n + 1, 13): platform, then joint order
         self.theta_nominal = self.theta.copy()
         self.theta_a = np.zeros((n, 4)) if actuators else None
-        # Rows of the tree's arrays for [platform, joint order...].
+        # Rows of the tree's arrays for [platform, joint order...]: all rows in order for
+        # FastMMRVDC (its tree is in joint order), so no row is gathered on the hot path.
         self.body_rows = np.concatenate([[0], self.vdc._perm + 1])
+        self._in_order = bool(np.array_equal(self.body_rows, np.arange(n + 1)))
 
     def body_twist_errors(self) -> np.ndarray:
         """``V^r − V`` (n + 1, 6) of every body at the last evaluation, rows as θ̂_B."""
         tree = self.vdc.tree
+        if self._in_order:
+            return tree.Vr - tree.V
         return tree.Vr[self.body_rows] - tree.V[self.body_rows]
 
     def adapt_bodies(self, rate: float, s_B: np.ndarray) -> None:
         """``θ̂_B += rate · Y_Bᵀ s_B`` per body, ``rate = dt ρ`` [s]: (4.21), (5.28), (6.26)."""
-        Y = self.vdc.tree.Y[self.body_rows]
+        Y = self.vdc.tree.Y
+        if not self._in_order:
+            Y = Y[self.body_rows]
         self.theta += rate * np.matmul(s_B[:, None, :], Y)[:, 0, :]  # Y_Bᵀ s_B per body
 
     def adapt_actuators(self, rate: float, s_a: np.ndarray) -> None:
         """``θ̂_a += rate · Y_aᵀ s_a`` per actuator, ``rate = dt ρ_a`` [s]: (4.23), (6.29)."""
-        self.theta_a += rate * self.vdc.tree.Ya[self.vdc._perm] * s_a[:, None]
+        Ya = self.vdc.tree.Ya
+        if not self._in_order:
+            Ya = Ya[self.vdc._perm]
+        self.theta_a += rate * Ya * s_a[:, None]
 
     def theta_hat(self) -> np.ndarray:
         parts = [self.theta.reshape(-1)]
