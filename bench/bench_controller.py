@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
@@ -53,6 +54,9 @@ from mmr_ros.conversions import array_to_accel, array_to_twist, array_to_wrench,
 GOAL_US = 250.0
 SCENARIO = 'ch4_sim'
 ROBOT = 'mmr1'
+#: pin.rnea of this robot on the idle dev machine [us] (docs/vdc_core.md, bench_vdc.py): the
+#: figures scaled by it are what this run's ratios would give there.
+RNEA_IDLE_US = 1.65
 
 
 def _controller_parameters() -> dict:
@@ -61,6 +65,20 @@ def _controller_parameters() -> dict:
         if spec.fqn() == f'/{ROBOT}/controller':
             return scenario, spec.parameters
     raise RuntimeError(f'{SCENARIO} has no controller /{ROBOT}/controller')
+
+
+def _rnea_us(model: MMRModel) -> float:
+    """pin.rnea on the robot's model [us], median of 5 x 2000 calls in thread CPU time."""
+    data = model.model.createData()
+    q = model.configuration(np.zeros(3), np.zeros(6))
+    v = np.full(model.nv, 0.1)
+    runs = []
+    for _ in range(5):
+        t0 = time.thread_time_ns()
+        for _ in range(2000):
+            pin.rnea(model.model, data, q, v, v)
+        runs.append((time.thread_time_ns() - t0) / 2000 * 1e-3)
+    return statistics.median(runs)
 
 
 def _stats(samples_ns: list[int]) -> tuple[float, float]:
@@ -110,7 +128,8 @@ def main() -> None:
     # Per period: [observer, inputs, law.step, packing] in wall and in thread CPU time [ns].
     wall, cpu = [], []
     last_tau = np.zeros(6)
-    cmd_msg, state_msg = JointEffortCommand(), ControllerState()  # the node's, filled per period
+    # the node's messages, filled every period
+    cmd_msg, state_msg, estimate_msg = JointEffortCommand(), ControllerState(), WrenchStamped()
     clocks = (time.perf_counter_ns, time.thread_time_ns)
     for k in range(periods + 100):
         q = q + period * qd
@@ -118,7 +137,7 @@ def main() -> None:
         js.velocity = qd.tolist()
         ns = k * int(round(period * 1e9))
         t = [(w(), c()) for w, c in (clocks,)]
-        observer_sample(observer, js, odom, last_tau, period, ns, ROBOT)
+        observer_sample(observer, js, odom, last_tau, period, ns, ROBOT, estimate_msg)
         t.append((clocks[0](), clocks[1]()))
         state, ref = period_inputs(js, odom, ref_msg)
         t.append((clocks[0](), clocks[1]()))
@@ -151,12 +170,20 @@ def main() -> None:
         c = _stats([sum(x[c] for c in cols) for x in cpu])
         result[name] = (w, c)
         print(f'{name:>34} | {w[0]:16.1f} | {w[1]:4.0f} | {c[0]:15.1f} | {c[1]:4.0f}')
+    rnea = _rnea_us(model)
+    print(
+        f'pin.rnea of this robot in this run: {rnea:.2f} us (CPU); '
+        f'scaled to the {RNEA_IDLE_US} us of an idle machine: x {RNEA_IDLE_US / rnea:.2f}'
+    )
     for name in ('control step (inputs, law, msgs)', 'period (control + observer)'):
         (w, _), (c, _) = result[name]
+        idle = c * RNEA_IDLE_US / rnea
+        here = 'met' if c <= GOAL_US else 'MISSED'
+        there = 'met' if idle <= GOAL_US else 'MISSED'
         print(
-            f'goal <= {GOAL_US:.0f} us per robot (period {period * 1e6:.0f} us), {name.split()[0]}:'
-            f' wall median {"met" if w <= GOAL_US else "MISSED"}, '
-            f'CPU median {"met" if c <= GOAL_US else "MISSED"}'
+            f'goal <= {GOAL_US:.0f} us per robot (period {period * 1e6:.0f} us), '
+            f'{name.split()[0]}: CPU median {c:.0f} us here ({here}), '
+            f'{c / rnea:.0f} x rnea = {idle:.0f} us idle-equivalent ({there})'
         )
 
 

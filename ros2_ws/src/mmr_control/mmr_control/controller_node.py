@@ -97,6 +97,7 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self._cmd_msg = JointEffortCommand()  # filled and published every period
         self._state_msg = ControllerState()
+        self._estimate_msg = WrenchStamped()  # the latest estimate (self._estimate once set)
         self._pub_state = self.create_publisher(
             ControllerState, 'controller_state', qos.CONTROLLER_STATE
         )
@@ -155,7 +156,9 @@ class ControllerNode(Node):
     def _observe(self, ns: int, js: JointState, odom: Odometry) -> None:
         """One force-observer sample: η = (v, ω) of the odometry and the arm rates."""
         dt = self.period if self._obs_ns is None else (ns - self._obs_ns) * 1e-9
-        m = observer_sample(self.observer, js, odom, self._last_tau, dt, ns, self.robot)
+        m = observer_sample(
+            self.observer, js, odom, self._last_tau, dt, ns, self.robot, self._estimate_msg
+        )
         self._obs_ns = ns
         self._estimate = m
         self._pub_estimate.publish(m)
@@ -228,15 +231,17 @@ def observer_sample(
     dt: float,
     ns: int,
     robot: str,
+    out: WrenchStamped | None = None,
 ) -> WrenchStamped:
     """One force-observer update (η = (v, ω) of the odometry and the arm rates; the joint
-    state's efforts, else ``last_tau``) and its ``ee_wrench_estimate`` message."""
+    state's efforts, else ``last_tau``) and its ``ee_wrench_estimate`` message (``out`` filled,
+    if given: the node keeps one, the latest estimate, which it also re-publishes)."""
     q, qd = joint_arrays(js, _INDEX, _JOINT_NAMES)
     tw = odom.twist.twist
     eta = np.concatenate([[tw.linear.x, tw.angular.z], qd[2:]])
     tau = _efforts(js, _INDEX)
     F = observer.update(q, eta, last_tau if tau is None else tau, dt)
-    m = WrenchStamped()
+    m = WrenchStamped() if out is None else out
     set_stamp_ns(m.header, ns)
     m.header.frame_id = f'{robot}/grasp'
     array_to_wrench(F, m.wrench)

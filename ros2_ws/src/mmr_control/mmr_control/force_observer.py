@@ -69,6 +69,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_control.scenario import OBSERVER_MODELS, Scenario
 from mmr_description import GRASP_FRAME, LINKS
@@ -278,5 +279,5 @@ class ForceObserver:
         self._p, self._beta = p, beta
         # Grasp Jacobian (4.9) in the η layout (MMRModel.grasp_jacobian_eta, S cached).
         J = pin.computeFrameJacobian(m.model, m.data, q, self._grasp, pin.LOCAL) @ self.S
-        self.wrench = -np.linalg.solve(J.T, self.r)
+        self.wrench = -solve(J.T, self.r)
         return self.wrench.copy()

@@ -76,6 +76,7 @@ from mmr_control.laws.base import (
     grasp_frame_error,
     platform_rotation,
 )
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
@@ -217,8 +218,8 @@ class BacksteppingRobotController(VDCEstimates, GraspLaw):
         # (6.23) e_1 = X_ie − X_ie^d in the grasp frame (the negative of the error toward X^d).
         self.e1 = -grasp_frame_error(actual, ref.pose_desired)
         # (6.15), (6.17): q̇^d from the object's virtual input carried to this grasp.
-        qd_d = np.linalg.solve(J, ref.twist_required)
-        qdd_d = np.linalg.solve(J, ref.twist_required_dot - Jdot @ qd_d)
+        qd_d = solve(J, ref.twist_required)
+        qdd_d = solve(J, ref.twist_required_dot - Jdot @ qd_d)
         R0 = platform_rotation(state.base[2])
         vdc, tree = self.vdc, self.vdc.tree
         # (6.24)–(6.30) without the sign terms: Y θ̂ − K_2 e_2 per body (K_2(α − V)), the grasp

@@ -28,6 +28,7 @@ from mmr_control.laws.base import (
     RobotState,
     grasp_frame_error,
 )
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 
 __all__ = [
@@ -81,7 +82,7 @@ class ComputedTorqueController(GraspLaw):
         e = grasp_frame_error(actual, ref.pose_desired)
         dV = V_err = ref.twist_desired - V
         acc = ref.twist_desired_dot + self.K_d * V_err + self.K_p * e
-        eta_dot = np.linalg.solve(J, acc - Jdot @ state.qd)
+        eta_dot = solve(J, acc - Jdot @ state.qd)
         tau_full = pin.rnea(m.model, m.data, q, S @ state.qd, S @ eta_dot)
         # Reduced dynamics S^T(M v̇ + h) = τ − Jᵀ F_env; the object pushes back with −F^r.
         self.tau[:] = S.T @ tau_full + J.T @ ref.wrench_required

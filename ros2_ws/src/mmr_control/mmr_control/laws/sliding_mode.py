@@ -70,6 +70,7 @@ from mmr_control.laws.base import (
     TunableGains,
     grasp_frame_error,
 )
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
@@ -273,7 +274,7 @@ class SlidingModeRobotController(GraspLaw):
         V_r = V_d + self.K_p * e_neg  # (7.22)
         dV_r = ref.twist_desired_dot + self.K_p * de_neg
         s = V - V_r  # (7.23)
-        qd_r = np.linalg.solve(J, V_r)
+        qd_r = solve(J, V_r)
         U = -self.K_s * s + ref.wrench_required  # F^r carries ρ^T λ_Ir (7.21)
         psi = np.array(
             [
@@ -288,7 +289,7 @@ class SlidingModeRobotController(GraspLaw):
         if self.variant == 'conventional':
             gain = np.full(6, self.K)
             U -= gain * np.sign(s)  # (7.24)
-            qdd_r = np.linalg.solve(J, dV_r - Jdot @ qd_r)
+            qdd_r = solve(J, dV_r - Jdot @ qd_r)
             tau_ff = nominal_passive_torque(self.model, q, state.qd, qd_r, qdd_r)
         else:
             delta = self.delta_0 * np.exp(-self.t / self.tau_delta)  # (7.37)

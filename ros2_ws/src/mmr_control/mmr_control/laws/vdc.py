@@ -28,6 +28,7 @@ from mmr_control.laws.base import (
     VDCEstimates,
     platform_rotation,
 )
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_description import ACTUATED_JOINTS, LINKS
 
@@ -77,8 +78,8 @@ class VDCRobotController(VDCEstimates, GraspLaw):
         """Torques (6,) [N·m] for one control period; updates θ̂ and θ̂_a by ``dt`` [s]."""
         q, J, Jdot = self.kinematics(state)
         self.grasp_error(q, ref.pose_desired)
-        qd_r = np.linalg.solve(J, ref.twist_required)  # (4.18)
-        qdd_r = np.linalg.solve(J, ref.twist_required_dot - Jdot @ qd_r)
+        qd_r = solve(J, ref.twist_required)  # (4.18)
+        qdd_r = solve(J, ref.twist_required_dot - Jdot @ qd_r)
         tau = self.vdc.evaluate(
             state.q,
             state.qd,

@@ -52,6 +52,7 @@ from mmr_control.laws.base import (
     diag6,
     platform_rotation,
 )
+from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
@@ -108,8 +109,8 @@ class VDCLyapunovRobotController(VDCEstimates, GraspLaw):
         V = J @ state.qd
         V_r = ref.twist_required  # (5.15)
         s = V_r - V  # (5.25)
-        qd_r = np.linalg.solve(J, V_r)  # (5.17) through q̇_r
-        qdd_r = np.linalg.solve(J, ref.twist_required_dot - Jdot @ qd_r)
+        qd_r = solve(J, V_r)  # (5.17) through q̇_r
+        qdd_r = solve(J, ref.twist_required_dot - Jdot @ qd_r)
         R0 = platform_rotation(state.base[2])
         # (5.26)/(5.27)/(5.29): Γ s − F_e^r at the grasp, Q θ̂ from the bodies (5.19)–(5.22).
         self.U = self.Gamma * s + ref.wrench_required
