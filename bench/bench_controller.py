@@ -95,8 +95,8 @@ def main() -> None:
     period = float(p['control_period'])
     model = MMRModel.from_parameter_set(p['params'])
     law = make_robot_controller(p['law'], model, gains_of(p))
-    truth = _truth({'observer.mass_scale': p['observer.mass_scale'],
-                    'observer.inertia_scale': p['observer.inertia_scale']})  # fmt: skip
+    scales = ('observer.mass_scale', 'observer.inertia_scale')
+    truth = _truth({k: p[k] for k in scales})
     observer = ForceObserver(
         observer_model(p['params'], p['observer.model'], truth, ROBOT), p['observer.bandwidth']
     )

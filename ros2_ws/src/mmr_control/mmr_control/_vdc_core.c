@@ -478,6 +478,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_vdc_core",
     "Compiled VDC evaluation of mmr_control.vdc_fast (thesis Ch. 2.2, 4.2).", -1, methods,
+    NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__vdc_core(void) {
