@@ -431,6 +431,21 @@ class MMRModel:
         J = pin.computeFrameJacobian(self.model, self.data, q, self._grasp_id, pin.LOCAL)
         return J @ self._S[eta]
 
+    def grasp_kinematics(
+        self, q: ArrayLike, eta: ArrayLike, eps: float
+    ) -> tuple[np.ndarray, np.ndarray, pin.SE3]:
+        """J (6, 6) of :meth:`grasp_jacobian_eta`, ``J̇ = (J(q ⊕ ε S η) − J(q)) / ε`` along the
+        motion η (joint rates, 'wheels' layout) and the grasp's world placement ``oMf``: what a
+        control period needs, with ``q`` checked once."""
+        q = self.check_configuration(q)
+        m, d, fid, S = self.model, self.data, self._grasp_id, self._S['wheels']
+        pin.forwardKinematics(m, d, q)
+        oMf = pin.updateFramePlacement(m, d, fid).copy()
+        J = pin.computeFrameJacobian(m, d, q, fid, pin.LOCAL) @ S
+        q_eps = pin.integrate(m, q, (S @ np.asarray(eta, dtype=float)) * eps)
+        J_eps = pin.computeFrameJacobian(m, d, q_eps, fid, pin.LOCAL) @ S
+        return J, (J_eps - J) / eps, oMf
+
     def grasp_jacobian_and_placement(
         self, q: ArrayLike, eta: str = 'wheels'
     ) -> tuple[np.ndarray, pin.SE3]:

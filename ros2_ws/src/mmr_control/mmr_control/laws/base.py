@@ -255,11 +255,8 @@ def _grasp_kinematics(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, pin.SE3]:
     """:func:`grasp_kinematics` and the grasp placement at q (its forward kinematics)."""
     q = model.configuration(state.base, state.q)
-    # (4.9)/(4.18), grasp twist from η = joint rates
-    J, actual = model.grasp_jacobian_and_placement(q)
-    v = model.velocity_map(q) @ state.qd  # pinocchio v = S η
-    J_eps = model.grasp_jacobian_eta(pin.integrate(model.model, q, v * JDOT_EPS))
-    Jdot = (J_eps - J) / JDOT_EPS
+    # (4.9)/(4.18): grasp twist from η = joint rates; J̇ along pinocchio v = S η
+    J, Jdot, actual = model.grasp_kinematics(q, state.qd, JDOT_EPS)
     return q, J, Jdot, actual
 
 
