@@ -225,3 +225,34 @@ def test_bad_parameter_exits_nonzero_naming_it(ros_env, param, name):
     lines = [ln for ln in err.splitlines() if ln.startswith('sim:')]
     assert len(lines) == 1 and f'parameter {name}' in lines[0], err
     assert 'Traceback' not in err, err
+
+
+def test_realtime_sim_serves_commands_again_after_falling_behind(ros_env, ros_domain_id):
+    """Real time: the sim process is frozen (SIGSTOP) for 1 s, far behind its schedule. The
+    late period is counted on /sim/status and the schedule restarts, so the commands of the
+    periods after it are applied again (before the fix, a sim that had fallen behind never
+    spun its executor again: every later period a miss)."""
+    cmd = Commander(ros_domain_id, 2)
+    proc = start_sim(ros_env, 'mode:=realtime', 'command_timeout:=0.05')
+    try:
+        ok = cmd.wait(lambda: cmd.status is not None and cmd.status.step > 200, 60.0)
+        assert ok, 'the real-time sim did not reach step 200'
+        before = cmd.status
+        proc.send_signal(signal.SIGSTOP)
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGCONT)
+        ok = cmd.wait(lambda: cmd.status.step > before.step + 250, 60.0)
+        assert ok, 'the sim did not step again after SIGCONT'
+        resumed = cmd.status
+        ok = cmd.wait(lambda: cmd.status.step > resumed.step + 400, 60.0)
+        assert ok, 'the sim stopped stepping'
+        after = cmd.status
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+    assert rc == 0, err
+    assert after.late_periods >= before.late_periods + 1  # the frozen second, counted
+    steps = after.step - resumed.step
+    for i in range(2):
+        missed = after.missed_commands[i] - resumed.missed_commands[i]
+        assert missed < steps // 2, (i, missed, steps)

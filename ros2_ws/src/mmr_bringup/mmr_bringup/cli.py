@@ -275,8 +275,8 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    # The metrics come from the bag: --no-record records into a temporary folder, removed once
-    # the metrics are written.
+    # The metrics come from the bag: --no-record records only the topics they read into a
+    # temporary folder, removed once the metrics are written.
     scratch = Path(tempfile.mkdtemp(prefix='mmr-run-')) if args.no_record else None
     bag = out / 'bag' if scratch is None else scratch / 'bag'
     if bag.exists():
@@ -299,6 +299,7 @@ def run(args: argparse.Namespace) -> int:
                 auto_start=False,
                 world_file=world_file,
                 command_timeout=getattr(args, 'command_timeout', None),
+                metrics_only=args.no_record,
             ),
         )
         kill = _kill_target(getattr(args, 'kill', None), specs)
@@ -352,6 +353,7 @@ def run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, on_sigint)
     started = time.monotonic()
     start_future = None
+    run_start_status = None  # /sim/status when the trajectory started
     try:
         graph = _Graph(specs, params_file, env, out / 'logs')
         while not interrupted:
@@ -378,6 +380,12 @@ def run(args: argparse.Namespace) -> int:
                 break
             if monitor.backend_error is not None:
                 failure = f'the backend reports a fault: {monitor.backend_error}'
+                break
+            if monitor.phase == 'running' and run_start_status is None:
+                run_start_status = monitor.sim_status
+            behind = _behind_real_time(run_start_status, monitor.sim_status)
+            if behind is not None:
+                failure = behind
                 break
             last = monitor.last_progress_wall
             if monitor.phase == 'running' and last is not None:
@@ -466,6 +474,28 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, 'report', False) and (out / 'metrics.json').exists():
         result = report_run(out) or result
     return result
+
+
+#: A real-time sim fails the run once more than this share of its periods since the start of
+#: the trajectory started late [-], counted once there are LATE_MIN_STEPS of them (the graph's
+#: start-up, when every node loads at once, does not count).
+LATE_SHARE = 0.05
+LATE_MIN_STEPS = 200
+
+
+def _behind_real_time(first, last) -> str | None:
+    """Why a real-time sim cannot keep real time, from its /sim/status at the start of the
+    trajectory (``first``) and now (``last``), or None."""
+    if first is None or last is None or last.mode != 'realtime':
+        return None
+    steps, late = last.step - first.step, last.late_periods - first.late_periods
+    if steps < LATE_MIN_STEPS or late <= LATE_SHARE * steps:
+        return None
+    return (
+        f'the sim cannot keep real time: {late} of {steps} control periods since the start '
+        f'began more than one period ({last.control_period:g} s) late (limit {LATE_SHARE:.0%}); '
+        f'real-time factor {last.real_time_factor:.2f}'
+    )
 
 
 def write_metrics(
@@ -573,7 +603,11 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
     p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')
-    p_run.add_argument('--no-record', action='store_true', help='do not record a bag')
+    p_run.add_argument(
+        '--no-record',
+        action='store_true',
+        help='keep no bag (the metrics topics are recorded into a temporary one)',
+    )
     p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
     # Testing options (module docstring), not shown by --help.

@@ -66,7 +66,15 @@ FORMATION_METRIC_KEYS = (
     'followers',
 )
 
-_ODOM = re.compile(r'^/([A-Za-z0-9_]+)/(odom|effort_command)$')
+_FOLLOWER_KINDS = ('odom', 'effort_command')
+_ODOM = re.compile(rf'^/([A-Za-z0-9_]+)/({"|".join(_FOLLOWER_KINDS)})$')
+_SHARED_TOPICS = ('/leader/odom', '/sim/status')
+
+
+def formation_metric_topics(followers: Sequence[str]) -> list[str]:
+    """Every topic :func:`read_formation_run` reads from a formation run of ``followers``
+    (``mmr run --no-record`` records only these)."""
+    return [*_SHARED_TOPICS, *(f'/{f}/{k}' for f in followers for k in _FOLLOWER_KINDS)]
 
 
 @dataclass
@@ -157,7 +165,7 @@ def read_formation_run(
             conns = []
             for c in reader.connections:
                 m = _ODOM.match(c.topic)
-                if c.topic in ('/leader/odom', '/sim/status') or (m and m.group(1) in names):
+                if c.topic in _SHARED_TOPICS or (m and m.group(1) in names):
                     conns.append(c)
             if progress:
                 total = sum(c.msgcount for c in conns)

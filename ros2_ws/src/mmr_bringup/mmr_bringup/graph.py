@@ -200,6 +200,7 @@ def node_specs(
     auto_start: bool = True,
     world_file: Path | None = None,
     command_timeout: float | None = None,
+    metrics_only: bool = False,
 ) -> list[NodeSpec]:
     """The nodes of a run with every parameter they run with: the scenario resolved once.
 
@@ -222,6 +223,10 @@ def node_specs(
         Where the sim's world (:func:`sim_world`) is written (:func:`write_run_files`).
     command_timeout : float, optional
         The sim's lockstep wait for a step's commands [wall s] (default: the sim's own).
+    metrics_only : bool
+        Record only the topics the metrics read (:func:`mmr_bringup.report_data.metric_topics`,
+        about half of the messages: what ``mmr run --no-record`` records into its temporary
+        bag) instead of every mmr topic.
 
     Lockstep simulation pairs every message by its step; real time (``realtime`` or the
     hardware) runs the coordinator and the controllers on timers on the latest inputs. A
@@ -238,6 +243,7 @@ def node_specs(
             auto_start=auto_start,
             world_file=world_file,
             command_timeout=command_timeout,
+            metrics_only=metrics_only,
         )
     if backend not in BACKENDS:
         raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
@@ -306,18 +312,19 @@ def node_specs(
             NodeSpec('mmr_control', 'controller', 'controller', f'/{robot.name}', controller)
         )
     if bag is not None:
-        specs.append(_recorder(bag, sim_time))
+        from mmr_bringup.report_data import metric_topics
+
+        topics = metric_topics(scenario.robot_names) if metrics_only else []
+        specs.append(_recorder(bag, sim_time, topics))
     return specs
 
 
-def _recorder(bag: Path, sim_time: bool) -> NodeSpec:
-    return NodeSpec(
-        'mmr_bringup',
-        'recorder',
-        'recorder',
-        '/',
-        {'output': str(Path(bag).resolve()), 'use_sim_time': sim_time},
-    )
+def _recorder(bag: Path, sim_time: bool, topics: list[str]) -> NodeSpec:
+    """The recorder into ``bag``: ``topics``, or every mmr topic if empty."""
+    params: dict[str, Any] = {'output': str(Path(bag).resolve()), 'use_sim_time': sim_time}
+    if topics:
+        params['topics'] = list(topics)
+    return NodeSpec('mmr_bringup', 'recorder', 'recorder', '/', params)
 
 
 def formation_node_specs(
@@ -329,6 +336,7 @@ def formation_node_specs(
     auto_start: bool = True,
     world_file: Path | None = None,
     command_timeout: float | None = None,
+    metrics_only: bool = False,
 ) -> list[NodeSpec]:
     """The nodes of a formation run (thesis Ch. 3, docs/formation.md), fully resolved.
 
@@ -396,7 +404,10 @@ def formation_node_specs(
         }
         specs.append(NodeSpec('mmr_control', 'follower', 'follower', f'/{f.name}', follower))
     if bag is not None:
-        specs.append(_recorder(bag, True))
+        from mmr_bringup.formation_report import formation_metric_topics
+
+        names = [f.name for f in sc.followers]
+        specs.append(_recorder(bag, True, formation_metric_topics(names) if metrics_only else []))
     return specs
 
 

@@ -70,57 +70,69 @@ class RunMonitor(Node):
         )
 
     def graph_ready(self) -> bool:
-        """Every robot is up, the recorder listens to every topic the metrics are computed from,
-        and every controller and the backend to the topics they are driven by."""
+        """Every robot is up, the recorder listens to every topic the metrics are computed from
+        (:func:`mmr_bringup.report_data.metric_topics`), and every controller and the backend
+        to the topics they are driven by."""
+        from mmr_bringup.report_data import metric_topics
+
         if self.formation:
             return self._formation_ready()
         if sorted(self.robots_seen) != sorted(self.robots):
             return False
-        topics = ['/object/reference', '/object/state']
-        for r in self.robots:
-            topics += [f'/{r}/ee_wrench', f'/{r}/controller_state', f'/{r}/effort_command']
-        if any(self.count_publishers(t) == 0 for t in topics):
+        # /sim/status has no publisher on the hw backend; every other metrics topic must.
+        metrics = [t for t in metric_topics(self.robots) if t != '/sim/status']
+        if any(self.count_publishers(t) == 0 for t in metrics):
             return False
         # The recorder subscribes to what it discovers: the run starts once it listens to every
-        # metrics topic (and to the status topics that have a publisher, e.g. /sim/status).
-        status = [t for t in ('/sim/status', '/coordinator/status') if self.count_publishers(t)]
-        if not all(self._recorded(t) for t in topics + status):
+        # metrics topic (and to /sim/status where that has a publisher).
+        if not all(self._recorded(t) for t in metrics + self._published('/sim/status')):
             return False
-        # Each controller listens to its contact reference and the backend to its commands
-        # (beside the recorder): the period-0 reference is published once, and a controller
-        # that discovers the coordinator only after it never answers that period (seen on a
-        # machine at load 10).
+        # Each controller listens to its contact reference and the backend to its commands:
+        # the period-0 reference is published once, and a controller that discovers the
+        # coordinator only after it never answers that period (seen on a machine at load 10).
         for r in self.robots:
-            if (
-                self.count_subscribers(f'/{r}/contact_reference') < 2
-                or self.count_subscribers(f'/{r}/effort_command') < 2
+            if not (
+                self._listened(f'/{r}/contact_reference') and self._listened(f'/{r}/effort_command')
             ):
                 return False
-        if self._ready_since is None:
-            self._ready_since = time.monotonic()
-        # Endpoint matching follows graph discovery closely; leave it a moment.
-        return time.monotonic() - self._ready_since > 0.5
+        return self._settled()
 
     def _formation_ready(self) -> bool:
         """Formation: every follower commands its robot and hears the leader, the sim hears
-        the commands, and the recorder listens to every topic the metrics are computed from."""
+        the commands, and the recorder listens to every topic the metrics are computed from
+        (:func:`mmr_bringup.formation_report.formation_metric_topics`)."""
+        from mmr_bringup.formation_report import formation_metric_topics
+
         self.robots_seen = [
             r for r in self.robots if self.count_publishers(f'/{r}/effort_command') > 0
         ]
         if self.count_publishers('/leader/odom') == 0 or len(self.robots_seen) < len(self.robots):
             return False
-        topics = ['/leader/odom', '/leader/status', '/sim/status']
-        for r in self.robots:
-            topics += [f'/{r}/odom', f'/{r}/joint_states', f'/{r}/effort_command']
-        if any(self.count_publishers(t) == 0 for t in topics):
+        metrics = formation_metric_topics(self.robots)
+        driven = ['/leader/status', *(f'/{r}/joint_states' for r in self.robots)]
+        if any(self.count_publishers(t) == 0 for t in metrics + driven):
             return False
-        if not all(self._recorded(t) for t in topics):
+        if not all(self._recorded(t) for t in metrics):
             return False
-        # The followers and the recorder hear the leader; the sim and the recorder each command.
-        if self.count_subscribers('/leader/odom') < len(self.robots) + 1:
+        # Every follower hears the leader; the sim hears each follower's commands.
+        leader = self.get_subscriptions_info_by_topic('/leader/odom')
+        if sum(i.node_name != RECORDER_NODE for i in leader) < len(self.robots):
             return False
-        if any(self.count_subscribers(f'/{r}/effort_command') < 2 for r in self.robots):
+        if not all(self._listened(f'/{r}/effort_command') for r in self.robots):
             return False
+        return self._settled()
+
+    def _published(self, topic: str) -> list[str]:
+        return [topic] if self.count_publishers(topic) else []
+
+    def _listened(self, topic: str) -> bool:
+        """Whether a node other than the recorder subscribes to ``topic``."""
+        return any(
+            i.node_name != RECORDER_NODE for i in self.get_subscriptions_info_by_topic(topic)
+        )
+
+    def _settled(self) -> bool:
+        # Endpoint matching follows graph discovery closely; leave it a moment.
         if self._ready_since is None:
             self._ready_since = time.monotonic()
         return time.monotonic() - self._ready_since > 0.5

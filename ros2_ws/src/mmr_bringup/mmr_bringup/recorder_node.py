@@ -18,7 +18,9 @@ from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -79,16 +81,18 @@ class RecorderNode(Node):
         }
         for name, (default, desc) in params.items():
             if name == 'topics':
+                # Declared by type: a default of [] would make it a byte array, and a list of
+                # names in a params file would then be refused.
                 self.declare_parameter(
                     name,
-                    [],
+                    Parameter.Type.STRING_ARRAY,
                     ParameterDescriptor(
                         description=desc, type=ParameterType.PARAMETER_STRING_ARRAY
                     ),
                 )
             else:
                 self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        p = {name: self.get_parameter(name).value for name in params}
+        p = {name: self._value(name) for name in params}
 
         output = str(p['output'])
         if not output:
@@ -133,6 +137,12 @@ class RecorderNode(Node):
         self.create_timer(float(p['flush_period']) / 2, self._bag.maybe_flush, clock=steady)
         what = ', '.join(sorted(self._explicit)) if self._explicit else 'every mmr topic'
         self.get_logger().info(f'recording {what} into {output}')
+
+    def _value(self, name: str):
+        try:
+            return self.get_parameter(name).value
+        except ParameterUninitializedException:  # topics: not given
+            return None
 
     def _wanted(self, topic: str) -> bool:
         return topic in self._explicit if self._explicit else is_mmr_topic(topic)

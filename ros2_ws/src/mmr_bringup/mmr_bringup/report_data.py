@@ -51,14 +51,23 @@ __all__ = [
     'grasp_from_scenario',
     'group_names',
     'read_run',
+    'metric_topics',
     'run_metrics',
     'stderr_progress',
     'unique_efforts',
 ]
 
-#: Topics the report reads (the rest of the bag is skipped without deserialising it).
-_ROBOT_TOPIC = re.compile(r'^/(mmr[0-9]+)/(ee_wrench|effort_command|controller_state)$')
+#: Topics the report and the metrics read (the rest of the bag is skipped without
+#: deserialising it): the object's, and these of every robot.
 _OBJECT_TOPICS = ('/object/reference', '/object/state', '/sim/status')
+_ROBOT_KINDS = ('ee_wrench', 'effort_command', 'controller_state')
+_ROBOT_TOPIC = re.compile(rf'^/(mmr[0-9]+)/({"|".join(_ROBOT_KINDS)})$')
+
+
+def metric_topics(robots: Sequence[str]) -> list[str]:
+    """Every topic :func:`read_run` reads from a transport run of ``robots``: what a bag must
+    hold for ``metrics.json`` (``mmr run --no-record`` records only these)."""
+    return [*_OBJECT_TOPICS, *(f'/{r}/{k}' for r in robots for k in _ROBOT_KINDS)]
 
 
 class ReportError(RuntimeError):

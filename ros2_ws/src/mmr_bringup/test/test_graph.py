@@ -252,3 +252,23 @@ def test_formation_graph_runs_in_the_sim_only(tmp_path):
         node_specs(sc, backend='hw')
     with pytest.raises(ValueError, match='takes no law'):
         load_scenario(scenario_path('formation_sinusoid'), law='vdc')
+
+
+def test_no_record_records_only_what_the_metrics_read(tmp_path):
+    from mmr_bringup.formation_report import formation_metric_topics
+    from mmr_bringup.report_data import _ROBOT_TOPIC, metric_topics
+
+    sc = Scenario.load(scenario_path('ch4_sim_3robots'))
+    every = node_specs(sc, bag=tmp_path / 'a')[-1].parameters
+    assert 'topics' not in every  # every mmr topic
+    only = node_specs(sc, bag=tmp_path / 'b', metrics_only=True)[-1].parameters
+    assert only['topics'] == metric_topics(['mmr1', 'mmr2', 'mmr3'])
+    assert {t for t in only['topics'] if _ROBOT_TOPIC.match(t)} == {
+        f'/mmr{i}/{k}' for i in (1, 2, 3) for k in ('ee_wrench', 'effort_command',
+                                                   'controller_state')}  # fmt: skip
+    assert '/mmr1/joint_states' not in only['topics'] and '/clock' not in only['topics']
+    fsc, fspecs, _ = _formation_specs(tmp_path / 'f', duration=12.0)
+    assert 'topics' not in fspecs[-1].parameters
+    fonly = node_specs(fsc, bag=tmp_path / 'g', metrics_only=True)[-1].parameters
+    assert fonly['topics'] == formation_metric_topics(['mmr1', 'mmr2'])
+    assert fonly['topics'][:2] == ['/leader/odom', '/sim/status']

@@ -22,3 +22,7 @@ float64 grasp_error
 float64 grasp_error_max
 # Sim time advanced over wall time elapsed, over the last status period [-].
 float64 real_time_factor
+# realtime: control periods that started more than one control period after their deadline
+# since start [-] (the schedule then restarts from that moment: the sim fell behind real time);
+# always 0 in lockstep.
+uint64 late_periods

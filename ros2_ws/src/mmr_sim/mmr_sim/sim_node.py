@@ -9,7 +9,11 @@ stall the loop), then applies them and advances one control period. A robot whos
 not arrive is counted as a miss and gets zero torque for that period. In ``realtime`` the loop is
 paced by the wall clock; the latest valid command of each robot is held for up to
 ``command_timeout``, after which the robot gets zero torque (one miss per period without a fresh
-command). See docs/sim.md.
+command). Every period serves the callbacks that are ready (commands, parameters, services) even
+when it starts late; a period that starts more than one control period after its deadline is
+*late*: it is counted (``late_periods`` on /sim/status), and the schedule restarts from now
+instead of stepping faster to catch up (the lost wall time is dropped, so a sim that cannot keep
+real time runs slower than it, and says so). See docs/sim.md.
 """
 
 from __future__ import annotations
@@ -82,6 +86,8 @@ class SimNode(Node):
         self._executor.add_node(self)
         self._status_wall = time.monotonic()
         self._status_sim = 0.0
+        #: Real time: periods started more than a control period late (see the module doc).
+        self.late_periods = 0
         self.get_logger().info(
             f'{self.n} robots ({", ".join(names)}), params {self.world.config.params}, mode '
             f'{self.mode}, physics {1.0 / self.world.config.physics_dt:g} Hz, control period '
@@ -176,8 +182,7 @@ class SimNode(Node):
             if self.mode == 'lockstep':
                 self._gather_lockstep(k, state)
             else:
-                t_next += self.control_period
-                self._gather_realtime(t_next)
+                t_next = self._gather_realtime(t_next + self.control_period)
             if not self.context.ok():
                 break
             state = self.world.step()
@@ -228,12 +233,26 @@ class SimNode(Node):
             for s in [s for s in box if s <= k]:
                 del box[s]
 
-    def _gather_realtime(self, t_next: float) -> None:
+    def _gather_realtime(self, t_next: float) -> float:
+        """Serve callbacks until the wall time ``t_next``, then take each robot's command.
+
+        Returns the deadline the period is scheduled on: ``t_next``, or now for a late period
+        (started more than one control period after ``t_next``; counted in ``late_periods``).
+        """
+        # Served even when late, one pass per robot and one more (each takes at most one
+        # callback): before, a sim that fell behind never spun again (every command missed,
+        # parameters and services unanswered).
+        if time.monotonic() >= t_next:
+            for _ in range(self.n + 1):
+                self._spin(0.0)
         while self.context.ok():
             now = time.monotonic()
             if now >= t_next:
                 break
             self._spin(t_next - now)
+        if time.monotonic() - t_next > self.control_period:
+            self.late_periods += 1
+            t_next = time.monotonic()
         now = time.monotonic()
         for i in range(self.n):
             latest = self._latest[i]
@@ -245,6 +264,7 @@ class SimNode(Node):
                 if latest is not None and now - latest[0] <= self.command_timeout:
                     # Held, as a servo keeps its last goal: re-apply it after the miss.
                     self._apply(i, latest[1])
+        return t_next
 
     # --- publishing ----------------------------------------------------------------------------
     def _publish(self, s: WorldState) -> None:
@@ -305,6 +325,7 @@ class SimNode(Node):
         msg.rejected_commands = cnt['rejected']
         msg.grasp_error = s.grasp_error
         msg.grasp_error_max = s.grasp_error_max
+        msg.late_periods = self.late_periods
         wall = now - self._status_wall
         msg.real_time_factor = (s.time - self._status_sim) / wall if wall > 0 else 0.0
         self._status_wall, self._status_sim = now, s.time
