@@ -263,6 +263,17 @@ static void backward_pass(const Model *m, const Work *w) {
   }
 }
 
+/* The model and work buffers of a call (args[0], args[1]); on failure nothing is held. */
+static int open_model_work(PyObject *const *args, Py_buffer *mv, Model *m, Py_buffer *wv,
+                           Work *w) {
+  if (get_model(args[0], mv, m) < 0) return -1;
+  if (get_work(args[1], wv, m, w) < 0) {
+    PyBuffer_Release(mv);
+    return -1;
+  }
+  return 0;
+}
+
 /* --------------------------------------------------------------------------------- evaluate */
 
 static const char evaluate_doc[] =
@@ -279,11 +290,7 @@ static PyObject *evaluate(PyObject *self, PyObject *const *args, Py_ssize_t narg
   Py_buffer mv, wv;
   Model m;
   Work w;
-  if (get_model(args[0], &mv, &m) < 0) return NULL;
-  if (get_work(args[1], &wv, &m, &w) < 0) {
-    PyBuffer_Release(&mv);
-    return NULL;
-  }
+  if (open_model_work(args, &mv, &m, &wv, &w) < 0) return NULL;
   const int n = m.n, nb = m.nb;
   double q[MAXJ], qd[MAXJ], qdr[MAXJ], qddr[MAXJ], theta[(MAXJ + 1) * 13];
   double K[(MAXJ + 1) * 6], th_a[MAXJ * 4], K_a[MAXJ], ext[(MAXJ + 1) * 6];
@@ -436,11 +443,7 @@ static PyObject *backward(PyObject *self, PyObject *const *args, Py_ssize_t narg
   Py_buffer mv, wv;
   Model m;
   Work w;
-  if (get_model(args[0], &mv, &m) < 0) return NULL;
-  if (get_work(args[1], &wv, &m, &w) < 0) {
-    PyBuffer_Release(&mv);
-    return NULL;
-  }
+  if (open_model_work(args, &mv, &m, &wv, &w) < 0) return NULL;
   double ext[(MAXJ + 1) * 6];
   int has = read_array(args[2], "external", m.nb, 6, 1, ext);
   if (has < 0) {
