@@ -215,6 +215,18 @@ class _Listener:
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
         self.thread.start()
 
+    def publisher_hash(self, topic: str, timeout: float = 30.0) -> str:
+        """The type hash the topic's publisher advertises, once this participant's graph cache
+        has it (its discovery can lag the publisher's own match of our reader)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            info = self.node.get_publishers_info_by_topic(topic)
+            if info:
+                return str(info[0].topic_type_hash)
+            if time.monotonic() > deadline:
+                raise AssertionError(f'no publisher of {topic} in the graph after {timeout} s')
+            time.sleep(0.05)
+
     def _on(self, topic: str, msg) -> None:
         with self.lock:
             self.got[topic].append(msg)
@@ -266,9 +278,7 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
     try:
         _wait_line(publisher, 'MATCHED', 90)
         # The type hashes the publisher advertises over DDS: independent truth for the bag's.
-        dds_hash = {
-            t: str(listener.node.get_publishers_info_by_topic(t)[0].topic_type_hash) for t in TOPICS
-        }
+        dds_hash = {t: listener.publisher_hash(t) for t in TOPICS}
         _wait_line(publisher, 'DONE', 60)
         deadline = time.monotonic() + 10
         while any(listener.count(t) < N for t in RELIABLE) and time.monotonic() < deadline:
