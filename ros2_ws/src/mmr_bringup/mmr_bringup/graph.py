@@ -249,6 +249,10 @@ def node_specs(
         raise ValueError(f'backend must be one of {BACKENDS}, got {backend!r}')
     trigger = 'timer' if (realtime or backend == 'hw') else 'lockstep'
     sim_time = backend == 'sim'
+    # In lockstep the coordinator and the controllers act on their inputs' stamps and read no
+    # clock: they do not subscribe to /clock (one delivery per node and period fewer; the
+    # recorder keeps sim time for the bag). With a timer they run on sim time.
+    node_sim_time = sim_time and trigger != 'lockstep'
     period = scenario.control_period
     law = {'law': scenario.law, 'params': scenario.params, 'control_period': period}
     specs = []
@@ -291,7 +295,7 @@ def node_specs(
         'trigger': trigger,
         'auto_start': auto_start,
         **_gains(scenario.gains),
-        'use_sim_time': sim_time,
+        'use_sim_time': node_sim_time,
     }
     specs.append(NodeSpec('mmr_control', 'coordinator', 'coordinator', '/', coordinator))
     truth = scenario.world.get('truth') or {}
@@ -306,7 +310,7 @@ def node_specs(
             'observer.mass_scale': _scales(truth, 'mass_scale', robot.name),
             'observer.inertia_scale': _scales(truth, 'inertia_scale', robot.name),
             **_gains(scenario.gains),
-            'use_sim_time': sim_time,
+            'use_sim_time': node_sim_time,
         }
         specs.append(
             NodeSpec('mmr_control', 'controller', 'controller', f'/{robot.name}', controller)

@@ -54,9 +54,14 @@ def test_one_controller_per_robot_in_its_namespace(tmp_path):
     assert {k[6:]: v for k, v in specs[2].parameters.items() if k.startswith('gains.')} == {
         k: float(v) for k, v in sc.gains.items()
     }
-    # The sim owns /clock; the others follow it.
+    # The sim owns /clock; in lockstep the coordinator and controllers pair by stamps and do
+    # not follow it (no /clock subscription); the recorder stamps the bag in sim time.
     assert 'use_sim_time' not in specs[0].parameters
-    assert specs[1].parameters['use_sim_time'] is True
+    assert all(s.parameters['use_sim_time'] is False for s in specs[1:-1])
+    assert specs[-1].name == 'recorder' and specs[-1].parameters['use_sim_time'] is True
+    # With a timer (real time) they run on sim time.
+    rt = node_specs(sc, bag=tmp_path / 'bag', realtime=True)
+    assert all(s.parameters['use_sim_time'] is True for s in rt[1:])
     # params.yaml holds exactly these sections, keyed by the nodes' full names.
     data = yaml.safe_load(params_file.read_text())
     assert list(data) == ['/sim', '/coordinator', '/mmr1/controller', '/mmr2/controller',

@@ -14,7 +14,9 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-__all__ = ['PARENT_ENV', 'spin_node', 'watch_parent']
+from mmr_ros.executor import LeanExecutor
+
+__all__ = ['PARENT_ENV', 'spin', 'spin_node', 'watch_parent']
 
 #: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
 PARENT_ENV = 'MMR_PARENT_PID'
@@ -56,13 +58,23 @@ def watch_parent(period: float = 1.0) -> threading.Thread | None:
     return t
 
 
+def spin(node: Node) -> None:
+    """Spin ``node`` on a :class:`~mmr_ros.executor.LeanExecutor` until shutdown."""
+    executor = LeanExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    finally:
+        executor.shutdown(timeout_sec=0.0)
+
+
 def spin_node(
     make_node: Callable[[], Node],
     prog: str,
     args=None,
-    run: Callable[[Node], object] = rclpy.spin,
+    run: Callable[[Node], object] = spin,
 ) -> None:
-    """Init rclpy, build the node, ``run`` it (default: spin) until Ctrl-C or shutdown, clean up.
+    """Init rclpy, build the node, ``run`` it (default: :func:`spin`) until shutdown, clean up.
 
     A ``ValueError`` while building the node is a bad parameter: one line ``<prog>: <message>``
     on stderr and exit code 1, nothing left running. A signal can land inside a take or a

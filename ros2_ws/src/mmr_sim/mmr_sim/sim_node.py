@@ -24,7 +24,6 @@ from pathlib import Path
 import yaml
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -33,6 +32,7 @@ from mmr_control.node_config import VALIDATORS
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
 from mmr_ros.conversions import set_time_ns
+from mmr_ros.executor import LeanExecutor
 from mmr_ros.node_main import spin_node
 from mmr_ros.param_spec import load_spec
 from mmr_ros.params import declare
@@ -82,7 +82,7 @@ class SimNode(Node):
             )
             for i, r in enumerate(names)
         ]
-        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor = LeanExecutor(context=self.context)
         self._executor.add_node(self)
         self._status_wall = time.monotonic()
         self._status_sim = 0.0
