@@ -1,9 +1,11 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """The laws of Ch. 5–7 through the real graph (``mmr run``, lockstep, 30 % mismatch).
 
-* Every registered law beyond the Ch. 4 pair (which test_closed_loop runs) carries the object
-  along the whole Ch. 4 simulation trajectory with two robots: position RMS < 10 mm after 2 s,
-  the grasp kept.
+* Every registered law beyond the Ch. 4 pair (which test_closed_loop runs over the whole 22 s)
+  carries the object along the first LAW_RUN s of the Ch. 4 simulation trajectory with two
+  robots (past the first crest of its sinusoid, the fastest part): position RMS < 10 mm after
+  2 s, the grasp kept. The whole-trajectory figures of docs/laws.md come from whole runs
+  (``mmr run ch4_sim --law <law>``); the suite checks the first LAW_RUN s to stay short.
 * Fig. 5.13: on ch5_sim2 (λ_Id = [5, 0, 0]) with ``vdc_lyapunov``, the measured internal force
   tracks its reference; with internal-force control off (``internal_force: {enabled: false}``)
   the position is as good but the internal force is not held.
@@ -41,11 +43,13 @@ _KEYS = (
 
 
 LAWS = [n for n in REGISTRY if n not in CH4_PAIR]
+#: Sim time of each law's run [s] (see the module doc).
+LAW_RUN = 10.0
 #: Runs at a time: a lockstep graph waits on its own round trips (each node ≈ 20 % of a core),
 #: so two runs share the two cores at nearly no cost to either.
 PARALLEL = 2
 
-# Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
+# Runs of the graph, a few minutes each on a busy 2-core machine: limited by their
 # progress (graph_run); pytest-timeout a backstop behind that, for the runs of ch4_law_runs
 # PARALLEL at a time.
 pytestmark = [pytest.mark.system, timeout_mark(runs=-(-len(LAWS) // PARALLEL))]
@@ -53,10 +57,14 @@ pytestmark = [pytest.mark.system, timeout_mark(runs=-(-len(LAWS) // PARALLEL))]
 
 @pytest.fixture(scope='module')
 def ch4_law_runs(graph_runs):
-    """Every law of LAWS on the whole ch4_sim, PARALLEL at a time, each in its own ROS domain:
-    ``{law: (returncode, metrics or None, output tail)}``."""
+    """Every law of LAWS on the first LAW_RUN s of ch4_sim, PARALLEL at a time, each in its own
+    ROS domain: ``{law: (returncode, metrics or None, output tail)}``."""
     runs = graph_runs.get_many(
-        {law: ('ch4_sim', '--law', law, '--no-record') for law in LAWS}, parallel=PARALLEL
+        {
+            law: ('ch4_sim', '--law', law, '--no-record', '--duration', f'{LAW_RUN:g}')
+            for law in LAWS
+        },
+        parallel=PARALLEL,
     )
     return {
         law: (r.returncode, r.metrics, r.stdout[-3000:] + r.stderr[-3000:])
@@ -70,7 +78,7 @@ def test_every_law_carries_the_ch4_object(law, ch4_law_runs):
     assert code == 0, tail
     print(f'\nch4_sim --law {law}: ' + json.dumps({k: m.get(k) for k in _KEYS}))
     assert m['complete'] is True
-    assert m['duration_s'] == pytest.approx(22.0, abs=0.05)
+    assert m['duration_s'] == pytest.approx(LAW_RUN, abs=0.05)
     assert m['position_rms_m'] < 0.010, m  # after 2 s (metrics.json's settle)
     assert m['grasp_error_max_m'] < 1e-3, m
 
