@@ -7,7 +7,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 90) + 101 )))
 
-.PHONY: setup build check test lint format clean demo
+.PHONY: setup build check test lint format clean demo bench
 
 setup:  ## create .venv, fix the wheels' CMake paths, colcon build (idempotent)
 	bash scripts/setup.sh
@@ -28,6 +28,9 @@ test: setup lint  ## setup if needed, build, lint, the whole test suite
 
 demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics table and outputs
 	$(ENV) mmr run ch4_sim --report --out runs/demo-$$(date +%Y%m%d-%H%M%S)
+
+bench: setup  ## every benchmark, one after the other; writes docs/benchmarks.md (about 10 minutes)
+	$(ENV) python bench/run_all.py
 
 clean:  ## remove build outputs (keeps .venv)
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log
