@@ -120,6 +120,12 @@ class CoordinatorNode(Node):
         self._pub_status = self.create_publisher(
             CoordinatorStatus, '/coordinator/status', qos.STATUS
         )
+        # The messages of a period, refilled every period (publish serialises at once).
+        self._msg_obj = ObjectReference()
+        self._msg_obj.header.frame_id = 'world'
+        self._msg_ref = {r: ContactReference() for r in self.robots}
+        for r, m in self._msg_ref.items():
+            m.header.frame_id = f'{r}/grasp'
         self.create_subscription(ObjectState, '/object/state', self._on_state, qos.STATE)
         # The contact wrenches: measured by the backend, or the controllers' force observers.
         wrench_topic = 'ee_wrench_estimate' if wrench_source == 'observer' else 'ee_wrench'
@@ -236,9 +242,8 @@ class CoordinatorNode(Node):
         V_o = twist_to_array(state.twist)
         Fc = np.array([wrench_to_array(w.wrench) for w in wrenches])
         refs = self.core.step(desired, M.translation, M.rotation, V_o, Fc, self.period)
-        obj = ObjectReference()
+        obj = self._msg_obj  # built once (a ContactReference costs 125 µs to build here)
         set_stamp_ns(obj.header, ns)
-        obj.header.frame_id = 'world'
         obj.step = k
         se3_to_pose(pin.SE3(desired.rotation, desired.position), obj.pose)
         array_to_twist(desired.twist, obj.twist)
@@ -246,9 +251,8 @@ class CoordinatorNode(Node):
         obj.internal_force_desired = [float(x) for x in self.F_int_d]
         self._pub_obj.publish(obj)
         for i, r in enumerate(self.robots):
-            m = ContactReference()
+            m = self._msg_ref[r]
             set_stamp_ns(m.header, ns)
-            m.header.frame_id = f'{r}/grasp'
             m.step = k
             se3_to_pose(refs.pose_desired[i], m.pose_desired)
             array_to_twist(refs.twist_desired[i], m.twist_desired)

@@ -69,6 +69,7 @@ class SimNode(Node):
         ]
         self._pub_obj = self.create_publisher(ObjectState, '/object/state', qos.STATE)
         self._pub_status = self.create_publisher(SimStatus, '/sim/status', qos.STATUS)
+        self._messages()
         # Inbox: lockstep keeps commands by step; realtime keeps the latest and its wall time.
         self._by_step: list[dict[int, JointEffortCommand]] = [{} for _ in names]
         self._latest: list[tuple[float, JointEffortCommand] | None] = [None] * self.n
@@ -267,29 +268,48 @@ class SimNode(Node):
         return t_next
 
     # --- publishing ----------------------------------------------------------------------------
+    def _messages(self) -> None:
+        """The messages of one period, built once and refilled every period (building a
+        nav_msgs/Odometry costs 50 µs here; publish serialises at once, so reuse is safe)."""
+        names = self.world.robot_names
+        self._msg_clock = Clock()
+        self._msg_js = []
+        self._msg_odom = []
+        self._msg_wrench = []
+        for name in names:
+            js = JointState()
+            js.name = self._joint_names
+            self._msg_js.append(js)
+            od = Odometry()
+            od.header.frame_id = 'world'
+            od.child_frame_id = f'{name}/base_link'
+            self._msg_odom.append(od)
+            w = WrenchStamped()
+            w.header.frame_id = f'{name}/grasp'
+            self._msg_wrench.append(w)
+        self._msg_obj = ObjectState()
+        self._msg_obj.header.frame_id = 'world'
+        self._msg_obj.source = 'sim_truth'
+
     def _publish(self, s: WorldState) -> None:
         stamp = _stamp(s.step * self.control_period)
-        clock = Clock()
+        clock = self._msg_clock
         clock.clock = stamp
         self._pub_clock.publish(clock)
-        for i, (r, name) in enumerate(zip(s.robots, self.world.robot_names, strict=True)):
-            js = JointState()
+        for i, r in enumerate(s.robots):
+            js = self._msg_js[i]
             js.header.stamp = stamp
-            js.name = self._joint_names
             js.position = r.q.tolist()
             js.velocity = r.dq.tolist()
             js.effort = r.tau.tolist()
             self._pub_js[i].publish(js)
-            od = Odometry()
+            od = self._msg_odom[i]
             od.header.stamp = stamp
-            od.header.frame_id = 'world'
-            od.child_frame_id = f'{name}/base_link'
             _set_pose(od.pose.pose, r.base_position, r.base_orientation)
             _set_twist(od.twist.twist, r.base_twist)
             self._pub_odom[i].publish(od)
-            w = WrenchStamped()
+            w = self._msg_wrench[i]
             w.header.stamp = stamp
-            w.header.frame_id = f'{name}/grasp'
             (
                 w.wrench.force.x,
                 w.wrench.force.y,
@@ -300,10 +320,8 @@ class SimNode(Node):
             ) = r.ee_wrench.tolist()
             self._pub_wrench[i].publish(w)
         if s.object_position is not None:
-            o = ObjectState()
+            o = self._msg_obj
             o.header.stamp = stamp
-            o.header.frame_id = 'world'
-            o.source = 'sim_truth'
             _set_pose(o.pose, s.object_position, s.object_orientation)
             _set_twist(o.twist, s.object_twist)
             self._pub_obj.publish(o)
