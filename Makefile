@@ -29,7 +29,7 @@ test: setup lint  ## setup if needed, build, lint, the whole test suite
 demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics table and outputs
 	$(ENV) mmr run ch4_sim --report --out runs/demo-$$(date +%Y%m%d-%H%M%S)
 
-bench: setup  ## every benchmark, one after the other; writes docs/benchmarks.md (about 10 minutes)
+bench: setup  ## every benchmark, one after the other; writes docs/benchmarks.md (about 4 minutes)
 	$(ENV) python bench/run_all.py
 
 clean:  ## remove build outputs (keeps .venv)

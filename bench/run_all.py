@@ -126,6 +126,8 @@ def main() -> int:
                 [sys.executable, *cmd], cwd=ROOT, capture_output=True, text=True, timeout=1800
             )
             output, rc = r.stdout + (r.stderr if r.returncode else ''), r.returncode
+            # PyBullet's connect banner, printed by every process that opens a world.
+            output = '\n'.join(x for x in output.splitlines() if x != 'argv[0]=')
         except subprocess.TimeoutExpired as e:
             output, rc = f'{e.stdout or ""}\ntimed out after 1800 s', -1
         took = time.monotonic() - t0
