@@ -70,9 +70,10 @@ def main() -> None:
     env.setdefault('ROS_DOMAIN_ID', str(random.randint(200, 232)))
     with tempfile.TemporaryDirectory(prefix='bench_graph_') as tmp:
         out = Path(tmp) / 'run'
-        cmd = ['mmr', 'run', args.scenario, '--duration', f'{args.duration:g}', '--out', str(out)]
+        cmd = ['mmr', 'run', args.scenario, '--duration', f'{args.duration:g}']
         if args.no_record:
             cmd.append('--no-record')
+        cmd += ['--out', str(out)]
         print(
             f'{" ".join(cmd[:-2])} (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, load '
             f'{os.getloadavg()[0]:.2f}, {os.cpu_count()} cores)',
