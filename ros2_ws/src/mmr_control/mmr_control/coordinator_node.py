@@ -120,7 +120,8 @@ class CoordinatorNode(Node):
         self._pub_status = self.create_publisher(
             CoordinatorStatus, '/coordinator/status', qos.STATUS
         )
-        # The messages of a period, refilled every period (publish serialises at once).
+        # The messages of a period, built once and refilled every period (building a
+        # ContactReference costs 125 µs here; publish serialises at once, so reuse is safe).
         self._msg_obj = ObjectReference()
         self._msg_obj.header.frame_id = 'world'
         self._msg_ref = {r: ContactReference() for r in self.robots}
@@ -242,7 +243,7 @@ class CoordinatorNode(Node):
         V_o = twist_to_array(state.twist)
         Fc = np.array([wrench_to_array(w.wrench) for w in wrenches])
         refs = self.core.step(desired, M.translation, M.rotation, V_o, Fc, self.period)
-        obj = self._msg_obj  # built once (a ContactReference costs 125 µs to build here)
+        obj = self._msg_obj
         set_stamp_ns(obj.header, ns)
         obj.step = k
         se3_to_pose(pin.SE3(desired.rotation, desired.position), obj.pose)
