@@ -29,6 +29,8 @@ for _mmr_lib in "$_mmr_venv/lib" "$_mmr_py"/site-packages/ros_*.libs; do
   case ":${LD_LIBRARY_PATH:-}:" in *":$_mmr_lib:"*) ;; *) export LD_LIBRARY_PATH="$_mmr_lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" ;; esac
 done
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# What a ROS 2 install's setup.bash sets; ros2 bag writes it into a bag's metadata.
+export ROS_DISTRO="${ROS_DISTRO:-jazzy}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 if [ "${1:-}" != "--no-workspace" ]; then
   if [ -f "$MMR_ROOT/ros2_ws/install/local_setup.bash" ]; then

@@ -80,3 +80,15 @@ def test_rerun_installs_and_builds_nothing():
     assert proc.returncode == 0, proc.stderr
     assert 'requirements unchanged, nothing to install' in proc.stdout
     assert 'workspace up to date, nothing to build' in proc.stdout
+
+
+def test_env_sets_ros_distro_as_a_ros_install_does():
+    """scripts/env.sh sets ROS_DISTRO=jazzy (ros2 bag writes it into a bag's metadata; before,
+    `ros2 bag` wrote `ROS Distro: unknown`) and keeps a value the user set."""
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DISTRO'}
+    cmd = f'source {ROOT / "scripts" / "env.sh"} --no-workspace && echo "$ROS_DISTRO"'
+    out = subprocess.run(['bash', '-c', cmd], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == 'jazzy'
+    env['ROS_DISTRO'] = 'rolling'
+    out = subprocess.run(['bash', '-c', cmd], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == 'rolling'

@@ -85,7 +85,7 @@ class HwNode(Node):
         elif level == 'info':
             log.info(message)
         elif level == 'warn':
-            log.warn(message)
+            log.warning(message)
         else:
             log.error(message)
 

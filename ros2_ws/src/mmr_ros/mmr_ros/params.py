@@ -120,13 +120,13 @@ def on_change(
             value = _plain(p.value)
             why = check_value(spec, value, validators)
             if why:
-                node.get_logger().warn(f'refused: {why}')
+                node.get_logger().warning(f'refused: {why}')
                 return SetParametersResult(successful=False, reason=why)
             changes[p.name] = _as_declared(spec, value)
         if changes:
             why = apply(changes)
             if why:
-                node.get_logger().warn(f'refused: {why}')
+                node.get_logger().warning(f'refused: {why}')
                 return SetParametersResult(successful=False, reason=why)
             node.get_logger().info(f'parameters changed: {changes}')
         return SetParametersResult(successful=True)

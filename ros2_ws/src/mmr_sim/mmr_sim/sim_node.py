@@ -154,7 +154,7 @@ class SimNode(Node):
     def _apply(self, i: int, msg: JointEffortCommand) -> None:
         result = self.world.set_command(i, list(msg.name), list(msg.effort))
         if result != 'ok':
-            self.get_logger().warn(
+            self.get_logger().warning(
                 f'{self.world.robot_names[i]} step {msg.step}: command {result}',
                 throttle_duration_sec=1.0,
             )
@@ -202,7 +202,7 @@ class SimNode(Node):
                 return
             self._spin(0.02)
         if self.context.ok():
-            self.get_logger().warn(
+            self.get_logger().warning(
                 f'not every robot has a controller after {self.startup_timeout} s: starting anyway'
             )
 
