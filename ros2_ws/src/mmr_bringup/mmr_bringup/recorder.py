@@ -237,6 +237,11 @@ def _nested_names(nodetype: object, desc: object) -> list[str]:
     return []
 
 
+def first_file_name(bag: Path) -> str:
+    """The name rosbag2 gives a bag's first (here: only) storage file: ``<dir>_0.mcap``."""
+    return f'{Path(bag).name}_0.mcap'
+
+
 class _McapStorage(McapWriter):
     """rosbags' MCAP storage with a settable chunk size, explicit chunk flushes, the Jazzy
     distro in the embedded metadata, and the type hash in each channel's metadata (as
@@ -244,6 +249,11 @@ class _McapStorage(McapWriter):
 
     def __init__(self, path: Path, compression: object) -> None:
         super().__init__(path, compression)  # type: ignore[arg-type]
+        # rosbags opens <dir>/<dir>.mcap; rosbag2 names a bag's files <dir>_<N>.mcap and
+        # `ros2 bag reindex` looks for that name. The open handle follows the rename.
+        first = path / first_file_name(path)
+        self.path.rename(first)
+        self.path = first
         self.chunk_size = DEFAULT_CHUNK_SIZE
 
     def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
@@ -379,8 +389,10 @@ class BagRecorder:
             raise RecorderError(f'flush_period must be > 0 s: {self.flush_period}')
         if self.path.exists():
             raise RecorderError(f'output {self.path} exists already: choose a new bag directory')
-        if not self.path.parent.is_dir():
-            raise RecorderError(f'output {self.path}: parent directory does not exist')
+        try:  # as `ros2 bag record -o` does, missing parent directories are created
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RecorderError(f'output {self.path}: cannot create its parent: {exc}') from exc
         self._writer = _Rosbag2Writer(
             self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP
         )
@@ -569,7 +581,7 @@ def recover_bag(path: Path) -> Path:
     if work.exists():
         shutil.rmtree(work)
     work.mkdir()
-    tmp = work / path.name  # same name, so the new MCAP file is <name>.mcap as in a fresh bag
+    tmp = work / path.name  # same name, so the new MCAP file is named as in a fresh bag
     writer = _Rosbag2Writer(tmp, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
     try:
         writer.open()
@@ -593,7 +605,7 @@ def recover_bag(path: Path) -> Path:
                 writer.write(conns[cid], stamp, data)
         writer.close()
         src.replace(path / f'{src.name}.truncated')
-        (tmp / f'{path.name}.mcap').replace(path / f'{path.name}.mcap')
+        (tmp / first_file_name(path)).replace(path / first_file_name(path))
         (tmp / 'metadata.yaml').replace(path / 'metadata.yaml')
     except BaseException:
         writer.abort()

@@ -205,7 +205,7 @@ def _write_bag(path: Path, n: int, flush_every: int, sizes: list[int] | None = N
         if (i + 1) % flush_every == 0:
             bag.flush()
             if sizes is not None:
-                sizes.append((path / f'{path.name}.mcap').stat().st_size)
+                sizes.append((path / f'{path.name}_0.mcap').stat().st_size)
     bag.close()
 
 
@@ -253,9 +253,24 @@ def test_bag_parameters_are_validated(tmp_path):
         BagRecorder(tmp_path / 'b', chunk_size=0)
     with pytest.raises(RecorderError, match='flush_period'):
         BagRecorder(tmp_path / 'b', flush_period=0.0)
-    with pytest.raises(RecorderError, match='parent directory'):
-        BagRecorder(tmp_path / 'no' / 'b')
+    (tmp_path / 'file').write_text('')
+    with pytest.raises(RecorderError, match='cannot create its parent'):
+        BagRecorder(tmp_path / 'file' / 'b')
     assert not (tmp_path / 'b').exists()
+
+
+def test_bag_is_named_as_rosbag2_names_it(tmp_path):
+    """<dir>_0.mcap, listed in metadata.yaml (ros2 bag reindex looks for <dir>_<N>.mcap);
+    missing parent directories are created as `ros2 bag record -o` creates them."""
+    path = tmp_path / 'runs' / 'today' / 'run1'
+    _write_bag(path, 3, 3)
+    assert sorted(f.name for f in path.iterdir()) == ['metadata.yaml', 'run1_0.mcap']
+    meta = YAML(typ='safe').load((path / 'metadata.yaml').read_text())
+    meta = meta['rosbag2_bagfile_information']
+    assert meta['relative_file_paths'] == ['run1_0.mcap']
+    assert [f['path'] for f in meta['files']] == ['run1_0.mcap']
+    with Reader(path) as reader:
+        assert reader.message_count == 6
 
 
 def test_maybe_flush_follows_the_flush_period(tmp_path):
@@ -263,7 +278,7 @@ def test_maybe_flush_follows_the_flush_period(tmp_path):
     bag = BagRecorder(tmp_path / 'b', flush_period=0.5, clock=lambda: now[0])
     rec = bag.add_topic('/mmr1/effort_command', 'mmr_msgs/msg/JointEffortCommand')
     bag.write(rec, 1, _effort(bag.types.typestore, 1))
-    mcap = tmp_path / 'b' / 'b.mcap'
+    mcap = tmp_path / 'b' / 'b_0.mcap'
     now[0] = 0.4
     assert not bag.maybe_flush()
     assert len(scan_mcap(mcap).messages) == 0  # still in the open chunk, in memory
@@ -278,7 +293,7 @@ def test_chunk_size_closes_chunks(tmp_path):
     bag = BagRecorder(tmp_path / 'b', chunk_size=1000, flush_period=3600.0)
     rec = bag.add_topic('/mmr1/joint_states', 'sensor_msgs/msg/JointState')
     ts = bag.types.typestore
-    mcap = tmp_path / 'b' / 'b.mcap'
+    mcap = tmp_path / 'b' / 'b_0.mcap'
     overhead = bag._storage.chunk.bio.tell()  # the schema and channel records, in the chunk
     n = 0
     while len(scan_mcap(mcap).messages) == 0:
@@ -300,8 +315,8 @@ def test_recover_keeps_every_flushed_chunk(tmp_path, extra):
     # 3rd chunk's end plus `extra` bytes of the next one.
     crashed = tmp_path / 'crashed'
     crashed.mkdir()
-    data = (full / 'full.mcap').read_bytes()
-    (crashed / 'crashed.mcap').write_bytes(data[: sizes[2] + extra])
+    data = (full / 'full_0.mcap').read_bytes()
+    (crashed / 'crashed_0.mcap').write_bytes(data[: sizes[2] + extra])
     assert recover_bag(crashed) == crashed
     with Reader(crashed) as reader:
         assert reader.message_count == 60  # 3 chunks × (10 joint states + 10 commands)
@@ -313,7 +328,10 @@ def test_recover_keeps_every_flushed_chunk(tmp_path, extra):
     assert [(c.topic, t, bytes(d)) for c, t, d in got] == [
         (c.topic, t, bytes(d)) for c, t, d in want
     ]
-    assert (crashed / 'crashed.mcap.truncated').stat().st_size == sizes[2] + extra
+    assert (crashed / 'crashed_0.mcap.truncated').stat().st_size == sizes[2] + extra
+    assert sorted(f.name for f in crashed.iterdir()) == [
+        'crashed_0.mcap', 'crashed_0.mcap.truncated', 'metadata.yaml'
+    ]
     # Type hashes survive (channel metadata topic_type_hash).
     with Reader(crashed) as r1, Reader(full) as r2:
         assert {c.topic: c.digest for c in r1.connections} == {
@@ -324,10 +342,10 @@ def test_recover_keeps_every_flushed_chunk(tmp_path, extra):
 def test_recover_complete_bag_is_a_no_op(tmp_path):
     path = tmp_path / 'bag'
     _write_bag(path, 5, 5)
-    before = (path / 'bag.mcap').read_bytes()
+    before = (path / 'bag_0.mcap').read_bytes()
     assert recover_bag(path) == path
-    assert (path / 'bag.mcap').read_bytes() == before
-    assert not (path / 'bag.mcap.truncated').exists()
+    assert (path / 'bag_0.mcap').read_bytes() == before
+    assert not (path / 'bag_0.mcap.truncated').exists()
 
 
 @pytest.mark.system
@@ -337,8 +355,8 @@ def test_recover_command_line(tmp_path):
     _write_bag(full, 20, 10, sizes)
     crashed = tmp_path / 'crashed'
     crashed.mkdir()
-    shutil.copyfile(full / 'full.mcap', crashed / 'crashed.mcap')
-    with open(crashed / 'crashed.mcap', 'r+b') as f:
+    shutil.copyfile(full / 'full_0.mcap', crashed / 'crashed_0.mcap')
+    with open(crashed / 'crashed_0.mcap', 'r+b') as f:
         f.truncate(sizes[0] + 50)
     run = subprocess.run(
         [sys.executable, '-m', 'mmr_bringup.recorder', 'recover', str(crashed)],
