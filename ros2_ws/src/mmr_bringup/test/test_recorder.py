@@ -330,7 +330,9 @@ def test_recover_keeps_every_flushed_chunk(tmp_path, extra):
     ]
     assert (crashed / 'crashed_0.mcap.truncated').stat().st_size == sizes[2] + extra
     assert sorted(f.name for f in crashed.iterdir()) == [
-        'crashed_0.mcap', 'crashed_0.mcap.truncated', 'metadata.yaml'
+        'crashed_0.mcap',
+        'crashed_0.mcap.truncated',
+        'metadata.yaml',
     ]
     # Type hashes survive (channel metadata topic_type_hash).
     with Reader(crashed) as r1, Reader(full) as r2:
