@@ -38,6 +38,18 @@ def test_lists_are_pinned_and_disjoint():
     assert 'ros-jazzy-rclpy' in wheels and 'numpy' in wheels
 
 
+def test_dockerfile_installs_the_package_xml_dependencies_with_rosdep():
+    """rosdep installs what package.xml lists (tests/test_package_deps.py checks that list
+    against the imports), with our keys, before the pinned list fixes the versions."""
+    flat = DOCKERFILE.replace('\\\n', ' ')
+    assert 'COPY ros2_ws/rosdep.yaml ros2_ws/rosdep.yaml' in DOCKERFILE
+    assert 'yaml file:///mmr/ros2_ws/rosdep.yaml' in DOCKERFILE
+    m = re.search(r'rosdep install --from-paths ros2_ws/src --ignore-src -y', flat)
+    assert m, flat
+    assert flat.index('COPY ros2_ws/src ros2_ws/src') < m.start()
+    assert m.start() < flat.index('-r requirements/python.txt') < flat.index('colcon build')
+
+
 def test_dockerfile_builds_the_workspace_and_sources_it():
     assert 'COPY ros2_ws/src ros2_ws/src' in DOCKERFILE
     assert 'colcon build' in DOCKERFILE

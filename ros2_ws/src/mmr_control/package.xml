@@ -9,16 +9,19 @@
 
   <build_depend>python3-dev</build_depend>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>mmr_ros</exec_depend>
-  <exec_depend>mmr_msgs</exec_depend>
   <exec_depend>mmr_description</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>mmr_msgs</exec_depend>
+  <exec_depend>mmr_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <test_depend>python3-pybullet-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -7,13 +7,13 @@
   <maintainer email="eng@mmr.local">mmr engineers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>xacro</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
-
-  <test_depend>python3-pytest</test_depend>
   <test_depend>pinocchio</test_depend>
-  <test_depend>python3-pybullet</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-pybullet-pip</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
