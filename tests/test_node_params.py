@@ -8,51 +8,18 @@ give the same torques, so a changed command can only come from the changed gain)
 it lockstep inputs at the robot's start placement with a 1 cm pose error and reads its commands.
 """
 
-import math
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
-from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-
-from mmr_bringup.graph import node_specs, placements, scenario_path, write_run_files
-from mmr_control.model import MMRModel
-from mmr_control.scenario import Scenario
-from mmr_description import ACTUATED_JOINTS
-from mmr_msgs.msg import ContactReference, JointEffortCommand
-from mmr_ros import qos
-from mmr_ros.conversions import se3_to_pose, set_stamp_ns
+from controller_feeder import Feeder, params_file, start_controller
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import GetParameters, ListParameters
 
 pytestmark = pytest.mark.system
-
-
-def _params_file(tmp_path, law='computed_torque'):
-    sc = Scenario.load(scenario_path('ch4_sim'), law=law)
-    specs, path = write_run_files(sc, tmp_path, lambda w: node_specs(sc, world_file=w))
-    return sc, path
-
-
-def _start_controller(path, env):
-    return subprocess.Popen(
-        [sys.executable, '-m', 'mmr_control.controller_node', '--ros-args']
-        + ['-r', '__node:=controller', '-r', '__ns:=/mmr1', '--params-file', str(path)],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
 
 
 def _mmr_param(env, *args):
@@ -65,97 +32,12 @@ def _mmr_param(env, *args):
     )
 
 
-class Feeder:
-    """Publishes the controller's lockstep inputs, collects its commands, calls its services."""
-
-    def __init__(self, domain_id: int, sc: Scenario) -> None:
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = Node('feeder', context=self.ctx)
-        self.period = sc.control_period
-        start = placements(sc)[0]
-        model = MMRModel.from_parameter_set(sc.params)
-        self.q = np.r_[0.0, 0.0, start.q_arm]
-        self.base = np.array(start.base)
-        desired = model.frame_placement('grasp', model.configuration(self.base, self.q))
-        desired.translation = desired.translation + np.array([0.01, 0.0, 0.0])
-        self.desired = desired
-        self.commands: dict[int, list[float]] = {}
-        n = self.node
-        self.pub_js = n.create_publisher(JointState, '/mmr1/joint_states', qos.STATE)
-        self.pub_odom = n.create_publisher(Odometry, '/mmr1/odom', qos.STATE)
-        self.pub_ref = n.create_publisher(ContactReference, '/mmr1/contact_reference', qos.COMMAND)
-        n.create_subscription(JointEffortCommand, '/mmr1/effort_command', self._on_cmd, qos.COMMAND)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(n)
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while self.ctx.ok():
-            try:
-                self.ex.spin_once(timeout_sec=0.05)
-            except Exception:  # context shut down while spinning
-                return
-
-    def _on_cmd(self, m: JointEffortCommand) -> None:
-        self.commands[m.step] = list(m.effort)
-
-    def ready(self) -> bool:
-        return self.pub_ref.get_subscription_count() > 0 and self.pub_js.get_subscription_count()
-
-    def command(self, k: int, timeout: float = 30.0) -> np.ndarray:
-        """Publish step k's inputs (again every 0.2 s: state is best effort) until answered."""
-        ns = int(round(k * self.period * 1e9))
-        js = JointState(name=list(ACTUATED_JOINTS), position=list(self.q))
-        js.velocity = [0.0] * len(ACTUATED_JOINTS)
-        odom = Odometry()
-        odom.pose.pose.position.x, odom.pose.pose.position.y = self.base[:2]
-        odom.pose.pose.orientation.z = math.sin(self.base[2] / 2)
-        odom.pose.pose.orientation.w = math.cos(self.base[2] / 2)
-        ref = ContactReference()
-        se3_to_pose(self.desired, ref.pose_desired)
-        for m in (js, odom, ref):
-            set_stamp_ns(m.header, ns)
-        self.pub_ref.publish(ref)
-        t_end = time.monotonic() + timeout
-        while k not in self.commands and time.monotonic() < t_end:
-            self.pub_js.publish(js)
-            self.pub_odom.publish(odom)
-            time.sleep(0.2)
-        assert k in self.commands, f'no command for step {k} within {timeout} s'
-        return np.array(self.commands[k])
-
-    def call(self, srv_type, name: str, request, timeout: float = 20.0):
-        client = self.node.create_client(srv_type, f'/mmr1/controller/{name}')
-        assert client.wait_for_service(timeout_sec=timeout), f'no service {name}'
-        future = client.call_async(request)
-        t_end = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < t_end:
-            time.sleep(0.02)
-        assert future.done(), f'{name}: no answer within {timeout} s'
-        return future.result()
-
-    def set(self, name: str, value):
-        v = ParameterValue()
-        if isinstance(value, str):
-            v.type, v.string_value = ParameterType.PARAMETER_STRING, value
-        else:
-            v.type, v.double_value = ParameterType.PARAMETER_DOUBLE, float(value)
-        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=v)])
-        return self.call(SetParameters, 'set_parameters', req).results[0]
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.ctx)
-
-
 def test_controller_runs_from_params_yaml_and_tunes_gains_while_running(
     tmp_path, ros_env, ros_domain_id
 ):
-    sc, path = _params_file(tmp_path)
+    sc, path = params_file(tmp_path)
     given = yaml.safe_load(path.read_text())['/mmr1/controller']['ros__parameters']
-    proc = _start_controller(path, ros_env)
+    proc = start_controller(path, ros_env)
     feeder = Feeder(ros_domain_id, sc)
     try:
         t_end = time.monotonic() + 60
@@ -226,11 +108,11 @@ def test_controller_runs_from_params_yaml_and_tunes_gains_while_running(
     ],
 )
 def test_a_bad_parameter_stops_the_node_with_one_line(tmp_path, ros_env, key, value, message):
-    sc, path = _params_file(tmp_path)
+    sc, path = params_file(tmp_path)
     data = yaml.safe_load(path.read_text())
     data['/mmr1/controller']['ros__parameters'][key] = value
     path.write_text(yaml.safe_dump(data))
-    proc = _start_controller(path, ros_env)
+    proc = start_controller(path, ros_env)
     try:
         _, err = proc.communicate(timeout=60)
     except subprocess.TimeoutExpired:

@@ -51,7 +51,7 @@ from mmr_bringup.graph import (
     scenario_path,
     write_run_files,
 )
-from mmr_bringup.metrics import METRIC_KEYS, summary_table
+from mmr_bringup.metrics import METRIC_KEYS, run_health, summary_table
 from mmr_bringup.param_tool import add_arguments as add_param_arguments
 from mmr_bringup.param_tool import run_param
 from mmr_bringup.report import add_arguments as add_report_arguments
@@ -520,8 +520,10 @@ def write_metrics(
     dict
         ``run_metrics(read_run(bag))`` (the function and the bag ``mmr report`` uses, so the two
         are equal) with ``run``, ``complete`` (no failure) and ``failure`` (the reason, or
-        None). A bag without object samples gives NaN metrics (``null``), and ``failure`` says
-        why if the run had not failed already. NaN is written as ``null``.
+        None; a run that ended with rejected commands or inputs fails with
+        :func:`mmr_bringup.metrics.run_health`'s reason). A bag without object samples gives
+        NaN metrics (``null``), and ``failure`` says why if the run had not failed already.
+        NaN is written as ``null``.
     """
     from mmr_bringup.recorder import RecorderError, recover_bag
 
@@ -533,6 +535,8 @@ def write_metrics(
             recover_bag(bag)
         data = read_run(bag, run_dir=out, allow_empty=True)
         metrics = run_metrics(data)
+        if failure is None:
+            failure = run_health(metrics)
         if not data.t.size and failure is None:
             failure = (
                 f'no metrics: no /leader/odom sample in {bag}'

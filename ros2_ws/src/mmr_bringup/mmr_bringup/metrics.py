@@ -19,7 +19,7 @@ import numpy as np
 
 from mmr_control.rotations import rotation_angle as angle_of
 
-__all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'tracking_metrics']
+__all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'run_health', 'tracking_metrics']
 
 #: Keys every metrics.json has (null where a run cannot give them).
 METRIC_KEYS = (
@@ -31,6 +31,21 @@ METRIC_KEYS = (
     'deadline_misses',
     'real_time_factor',
 )
+
+
+def run_health(metrics: Mapping[str, Any]) -> str | None:
+    """Why a run that ended is unhealthy, from its metrics, or None: commands the sim rejected
+    (non-finite or wrong length) or inputs a controller rejected (docs/safety.md). ``mmr run``
+    then fails (exit 1, ``complete: false``) with this as ``failure``."""
+    reasons = []
+    rejected = int(metrics.get('rejected_commands_sim') or 0)
+    if rejected:
+        reasons.append(f'the sim rejected {rejected} commands (non-finite or wrong length)')
+    inputs = {r: int(n) for r, n in (metrics.get('rejected_inputs_controllers') or {}).items()}
+    if any(inputs.values()):
+        per = ', '.join(f'{r} {n}' for r, n in inputs.items() if n)
+        reasons.append(f'controllers rejected inputs ({per}; see their logs)')
+    return 'unhealthy run: ' + '; '.join(reasons) if reasons else None
 
 
 #: The float figures of :func:`tracking_metrics`.

@@ -160,6 +160,9 @@ class RobotSeries:
         θ̂ per sample (K, p), named ``<body>/<parameter>``.
     deadline_misses : int or None
         The last ``deadline_misses`` the controller published [-].
+    rejected_inputs : int
+        The last ``rejected_inputs`` the controller published (0 in bags from before the
+        field) [-].
     """
 
     name: str
@@ -174,6 +177,7 @@ class RobotSeries:
     theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     theta_names: list[str] = field(default_factory=list)
     deadline_misses: int | None = None
+    rejected_inputs: int = 0
 
 
 @dataclass
@@ -215,6 +219,8 @@ class RunData:
         ``real_time_factor`` per status [-].
     sim_missed : int
         Commands the sim missed (last status, all robots) [-].
+    sim_rejected : int
+        Commands the sim rejected: non-finite or wrong length (last status, all robots) [-].
     robot : dict of str to RobotSeries
     counts : dict of str to int
         Messages read per topic.
@@ -249,6 +255,7 @@ class RunData:
     counts: dict[str, int]
     stamps: dict[str, int] = field(default_factory=dict)
     t_last_ns: int = 0
+    sim_rejected: int = 0
 
     @property
     def name(self) -> str:
@@ -390,6 +397,7 @@ def read_run(
                             float(msg.grasp_error_max),
                             float(msg.real_time_factor),
                             int(np.sum(msg.missed_commands)),
+                            int(np.sum(msg.rejected_commands)),
                         )
                     )
                 else:
@@ -417,6 +425,7 @@ def read_run(
                                 np.array(msg.theta_hat, dtype=float),
                                 list(msg.theta_names),
                                 int(msg.deadline_misses),
+                                int(getattr(msg, 'rejected_inputs', 0)),
                             )
                         )
     except AnyReaderError as exc:
@@ -472,6 +481,7 @@ def read_run(
         if c:
             rs.law = c[-1][1]
             rs.deadline_misses = c[-1][6]
+            rs.rejected_inputs = c[-1][7]
             rs.signal_names = _last_named([(x[0], x[2], x[3]) for x in c])
             rs.theta_names = _last_named([(x[0], x[4], x[5]) for x in c])
             ns, nt = len(rs.signal_names), len(rs.theta_names)
@@ -488,7 +498,7 @@ def read_run(
     laws = {rs.law for rs in series.values() if rs.law}
     law = scenario.law if scenario is not None else (laws.pop() if len(laws) == 1 else '?')
     name = scenario.name if scenario is not None else bag.parent.name or bag.name
-    sim_arr = np.array(sim, dtype=float).reshape(-1, 4)
+    sim_arr = np.array(sim, dtype=float).reshape(-1, 5)
     if progress:
         span = t[-1] if t.size else 0.0
         progress(
@@ -517,6 +527,7 @@ def read_run(
         grasp_error_max=sim_arr[:, 1],
         rtf=sim_arr[:, 2],
         sim_missed=int(sim_arr[-1, 3]) if len(sim_arr) else 0,
+        sim_rejected=int(sim_arr[-1, 4]) if len(sim_arr) else 0,
         robot=series,
         counts=counts,
         stamps={'/object/reference': len(ref), '/object/state': len(state)},
@@ -602,6 +613,8 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
     out['deadline_misses'] = int(sum(controllers.values())) + data.sim_missed
     out['deadline_misses_controllers'] = controllers
     out['missed_commands_sim'] = data.sim_missed
+    out['rejected_inputs_controllers'] = {r: rs.rejected_inputs for r, rs in data.robot.items()}
+    out['rejected_commands_sim'] = data.sim_rejected
     out['real_time_factor'] = _sim_real_time_factor(data.sim_t, data.rtf)
     out['duration_s'] = float(data.t[-1]) if data.t.size else 0.0
     out['messages'] = {

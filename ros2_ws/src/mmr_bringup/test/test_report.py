@@ -128,9 +128,11 @@ def make_run(
     seed: int = 0,
     object_state: bool = True,
     samples: int = T,
+    rejected: tuple[int, int, int] = (0, 0, 0),
 ) -> tuple[Path, dict]:
     """A run folder (scenario.yaml + bag) of known signals, the first ``samples`` of them;
-    returns it and the truth."""
+    returns it and the truth. ``rejected``: the last rejected_inputs of mmr1's and mmr2's
+    controller and the commands the sim rejected, reached linearly over the run."""
     run = root / name
     run.mkdir()
     scenario = _scenario(run, law)
@@ -233,6 +235,7 @@ def make_run(
                     theta_names=(THETA_NAMES if law == 'vdc' else []) if named else [],
                     compute_time=1e-4,
                     deadline_misses=(4 + i) * k // (T - 1),  # last: 4 and 5
+                    rejected_inputs=rejected[i] * k // (T - 1),
                 ),
                 ns,
             )
@@ -248,7 +251,7 @@ def make_run(
                     robot_names=['mmr1', 'mmr2'],
                     missed_commands=np.array([k // 200, 2 * (k // 200)], dtype=np.uint64),
                     clamped_commands=np.zeros(2, dtype=np.uint64),
-                    rejected_commands=np.zeros(2, dtype=np.uint64),
+                    rejected_commands=np.array([rejected[2] * k // (T - 10), 0], dtype=np.uint64),
                     grasp_error=1e-4 * math.sin(k),
                     grasp_error_max=1e-4 * (1 + k / T),
                     real_time_factor=0.5,
@@ -395,6 +398,8 @@ def test_metrics_json_equals_the_report_metrics_exactly(tmp_path):
     assert written['deadline_misses'] == want['deadline_misses']
     assert written['deadline_misses_controllers'] == {'mmr1': 4, 'mmr2': 5}
     assert written['missed_commands_sim'] == 1 + 2
+    assert written['rejected_inputs_controllers'] == {'mmr1': 0, 'mmr2': 0}
+    assert written['rejected_commands_sim'] == 0
     # 400 references, 400 - 24 states (every 17th lost), 376 paired, stamps from T0_NS.
     assert written['messages'] == {
         'object_reference': T,
@@ -561,3 +566,21 @@ def test_comparison_names_the_thesis_figure_of_the_laws():
     assert of('backstepping', 'computed_torque') == 'Fig. 6.12'
     assert of('sliding_mode', 'sliding_mode_wang', 'sliding_mode_conventional') == 'Fig. 7.7'
     assert of('vdc', 'sliding_mode') == 'Figs. 4.15/6.12/7.7'
+
+
+@pytest.mark.parametrize(
+    ('rejected', 'reason'),
+    [
+        ((0, 3, 0), 'controllers rejected inputs (mmr2 3; see their logs)'),
+        ((0, 0, 7), 'the sim rejected 7 commands (non-finite or wrong length)'),
+    ],
+)
+def test_a_run_with_rejected_inputs_or_commands_fails(tmp_path, rejected, reason):
+    """Every command rejected used to end a run with complete: true and exit 0."""
+    run, _ = make_run(tmp_path, 'rejected', 'vdc', seed=5, rejected=rejected)
+    m = write_metrics(run, run / 'bag', {'exit_codes': {'sim': 0}})
+    assert m['complete'] is False
+    assert m['failure'] == f'unhealthy run: {reason}'
+    assert m['rejected_inputs_controllers'] == {'mmr1': rejected[0], 'mmr2': rejected[1]}
+    assert m['rejected_commands_sim'] == rejected[2]
+    assert m['position_rms_m'] is not None  # the figures are still there

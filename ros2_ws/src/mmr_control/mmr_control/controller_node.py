@@ -33,6 +33,7 @@ from sensor_msgs.msg import JointState
 
 from mmr_control.force_observer import ForceObserver, observer_model
 from mmr_control.inbox import PeriodInbox
+from mmr_control.input_check import joint_state_fault, output_fault, period_fault, stamp_fault
 from mmr_control.laws import make_robot_controller
 from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
@@ -51,11 +52,17 @@ from mmr_ros.conversions import (
     wrench_to_array,
     yaw_of_quaternion,
 )
-from mmr_ros.node_main import spin_node
+from mmr_ros.node_main import NodeFault, spin_node
 from mmr_ros.params import declare, on_change
 
 #: theta_names is sent with every this many controller_state messages (and the first).
 _NAMES_EVERY = 200
+#: Periods in a row with rejected inputs after which the controller stops (NodeFault) [-]; until
+#: then it holds its last command (docs/safety.md).
+INPUT_FAULT_PERIODS = 5
+#: Timer mode: inputs stamped more than this ahead of the node's clock are rejected [ns] (at
+#: least 4 control periods).
+MAX_AHEAD_NS = 50_000_000
 _JOINT_NAMES = list(ACTUATED_JOINTS)
 _INDEX = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
 
@@ -93,6 +100,9 @@ class ControllerNode(Node):
         self._estimate: WrenchStamped | None = None
         self._last_tau = np.zeros(len(ACTUATED_JOINTS))
         self.deadline_misses = 0
+        self.rejected_inputs = 0  # inputs refused by mmr_control.input_check [-]
+        self._rejected_in_row = 0  # control periods in a row run on a held command [-]
+        self._max_ahead_ns = max(MAX_AHEAD_NS, 4 * self.period_ns)
         self._steps = 0
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self._cmd_msg = JointEffortCommand()  # filled and published every period
@@ -123,15 +133,42 @@ class ControllerNode(Node):
 
     # -- inputs -----------------------------------------------------------------------------------
     def _on_js(self, m: JointState) -> None:
+        if self._ahead('joint_states', m):
+            return
         self._observer_input('joint_states', m)
         self._take('joint_states', m)
 
     def _on_odom(self, m: Odometry) -> None:
+        if self._ahead('odom', m):
+            return
         self._observer_input('odom', m)
         self._take('odom', m)
 
     def _on_ref(self, m: ContactReference) -> None:
+        if self._ahead('contact_reference', m):
+            return
         self._take('contact_reference', m)
+
+    def _ahead(self, name: str, m) -> bool:
+        """Timer mode: an input stamped ahead of this node's clock is rejected (counted)."""
+        if self.trigger == 'lockstep':
+            return False  # the stamps are the periods: a future one waits for its period
+        now = self.get_clock().now().nanoseconds
+        if now == 0:
+            return False  # sim time not received yet: nothing to compare with
+        fault = stamp_fault(stamp_ns(m.header), now, self._max_ahead_ns)
+        if fault is not None:
+            self._reject(f'{name} {fault}')
+            return True
+        return False
+
+    def _reject(self, reason: str) -> None:
+        """Count a refused input and say why (once a second at most)."""
+        self.rejected_inputs += 1
+        self.get_logger().warning(
+            f'{self.robot}: input rejected ({self.rejected_inputs} so far): {reason}',
+            throttle_duration_sec=1.0,
+        )
 
     def _on_wrench(self, m: WrenchStamped) -> None:
         self._wrench = m
@@ -154,7 +191,15 @@ class ControllerNode(Node):
             self._observe(ns, m, self._odom)
 
     def _observe(self, ns: int, js: JointState, odom: Odometry) -> None:
-        """One force-observer sample: η = (v, ω) of the odometry and the arm rates."""
+        """One force-observer sample: η = (v, ω) of the odometry and the arm rates; skipped on
+        non-finite inputs (the observer's state would stay non-finite)."""
+        tw = odom.twist.twist
+        if joint_state_fault(js.name, js.position, js.velocity, _JOINT_NAMES) or not (
+            np.isfinite(js.position).all()
+            and np.isfinite(js.velocity).all()
+            and np.isfinite((tw.linear.x, tw.angular.z)).all()
+        ):
+            return  # counted by the control period that reads the same inputs
         dt = self.period if self._obs_ns is None else (ns - self._obs_ns) * 1e-9
         m = observer_sample(
             self.observer, js, odom, self._last_tau, dt, ns, self.robot, self._estimate_msg
@@ -177,8 +222,27 @@ class ControllerNode(Node):
     def _control(self, k: int, ns: int, js: JointState, odom: Odometry, ref_msg) -> None:
         t0 = time.perf_counter()
         state, ref = period_inputs(js, odom, ref_msg)
-        tau = self.law.step(state, ref, self.period)
-        self._last_tau = np.asarray(tau, dtype=float).copy()
+        fault = joint_state_fault(js.name, js.position, js.velocity, _JOINT_NAMES) or period_fault(
+            state, ref
+        )
+        if fault is not None:
+            # The law does not see it (its adapted estimates would be lost): the last command
+            # is held for this period; persisting, the controller stops.
+            self._reject(fault)
+            self._rejected_in_row += 1
+            if self._rejected_in_row >= INPUT_FAULT_PERIODS:
+                raise NodeFault(
+                    f'{self.robot}: inputs rejected for {self._rejected_in_row} control periods '
+                    f'in a row (last: {fault}); no more commands from this controller'
+                )
+            tau = self._last_tau
+        else:
+            self._rejected_in_row = 0
+            tau = self.law.step(state, ref, self.period)
+            fault = output_fault(tau, self.law.theta_hat())
+            if fault is not None:
+                raise NodeFault(f'{self.robot}: step {k}: {fault}; no command sent')
+            self._last_tau = np.asarray(tau, dtype=float).copy()
         self._pub_cmd.publish(effort_command(k, ns, tau, self._cmd_msg))
         compute = time.perf_counter() - t0
         if compute > self.period:
@@ -199,6 +263,7 @@ class ControllerNode(Node):
             self.deadline_misses,
             self._steps % _NAMES_EVERY == 0,
             self._state_msg,
+            self.rejected_inputs,
         )
         self._pub_state.publish(m)
         self._steps += 1
@@ -275,6 +340,7 @@ def controller_state(
     deadline_misses: int,
     with_names: bool,
     out: ControllerState | None = None,
+    rejected_inputs: int = 0,
 ) -> ControllerState:
     """``controller_state`` of period k: the law's errors, signals, estimates; ``wrench`` the
     measured or estimated contact wrench (a geometry_msgs Wrench, or None); ``out`` as in
@@ -295,6 +361,7 @@ def controller_state(
     m.theta_names = law.theta_names() if with_names else []
     m.compute_time = compute
     m.deadline_misses = deadline_misses
+    m.rejected_inputs = rejected_inputs
     return m
 
 

@@ -79,13 +79,15 @@ class PeriodInbox:
         """A node's input callback, for either trigger.
 
         ``lockstep``: store, and when the period of ``ns`` is complete run ``act`` on it, marking
-        it answered unless ``act`` returns False. Timer mode: keep only the newest inputs (the
-        timer calls :meth:`tick`).
+        it answered unless ``act`` returns False. Timer mode: keep only the input that arrived
+        last, whatever its stamp (the timer calls :meth:`tick`): the newest by stamp would let
+        one input stamped in the future hide every later one for the rest of the run.
         """
-        got = self.put(name, ns, msg)
         if not lockstep:
-            self.keep_latest()
-        elif got is not None and act(self.period(ns), ns, got):
+            self._boxes[name] = {ns: msg}
+            return
+        got = self.put(name, ns, msg)
+        if got is not None and act(self.period(ns), ns, got):
             self.done(ns)
 
     def tick(self, clock_input: Hashable, stamp_ns: Callable[[Any], int], act: Act) -> None:

@@ -89,3 +89,22 @@ def test_timer_trigger_acts_on_the_newest_inputs():
     box.take('a', 3 * T, {'ns': 3 * T}, False, act)
     box.tick('a', lambda m: m['ns'], act)
     assert calls == [(3, {'a': {'ns': 3 * T}, 'b': {'ns': 1 * T}})]
+
+
+def test_timer_mode_keeps_the_last_arrival_not_the_highest_stamp():
+    """One input stamped far in the future is used for one tick, not for the rest of the run."""
+    box = PeriodInbox(('a',), T)
+    calls = []
+
+    def act(k, ns, got):
+        calls.append(k)
+        return True
+
+    box.take('a', 1 * T, {'ns': 1 * T}, False, act)
+    box.take('a', 10_000 * T, {'ns': 10_000 * T}, False, act)  # a stamp 50 s ahead
+    box.tick('a', lambda m: m['ns'], act)
+    box.take('a', 2 * T, {'ns': 2 * T}, False, act)
+    box.tick('a', lambda m: m['ns'], act)
+    box.take('a', 3 * T, {'ns': 3 * T}, False, act)
+    box.tick('a', lambda m: m['ns'], act)
+    assert calls == [10_000, 2, 3]

@@ -27,3 +27,6 @@ string[] theta_names
 float64 compute_time
 # Control periods whose computation exceeded the period, since start [-].
 uint64 deadline_misses
+# Inputs refused since start (non-finite, wrong length or names, stamped ahead of the clock);
+# a refused period holds the last command, 5 in a row stop the controller [-].
+uint64 rejected_inputs

@@ -16,10 +16,21 @@ from rclpy.node import Node
 
 from mmr_ros.executor import LeanExecutor
 
-__all__ = ['PARENT_ENV', 'spin', 'spin_node', 'watch_parent']
+__all__ = ['FAULT_EXIT_CODE', 'PARENT_ENV', 'NodeFault', 'spin', 'spin_node', 'watch_parent']
 
 #: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
 PARENT_ENV = 'MMR_PARENT_PID'
+
+#: Exit code of a node that stopped on a :class:`NodeFault` (1: bad parameter or crash).
+FAULT_EXIT_CODE = 3
+
+
+class NodeFault(Exception):
+    """Raised from a callback: the node cannot go on safely (its message says why). The node
+    stops publishing at once, :func:`spin_node` prints ``<prog>: fault: <message>`` on stderr
+    and exits with :data:`FAULT_EXIT_CODE`; what the robots then do is the backend's safe stop on
+    missing commands (docs/safety.md)."""
+
 
 #: Set once SIGINT or SIGTERM arrived: from then on an error out of rclpy is the shutdown.
 _stopping = False
@@ -80,6 +91,7 @@ def spin_node(
     on stderr and exit code 1, nothing left running. A signal can land inside a take or a
     publish: the KeyboardInterrupt then surfaces from pybind11 as a RuntimeError ("Unable to
     convert call argument"). Such an error after SIGINT/SIGTERM is the shutdown, not a fault;
+    a :class:`NodeFault` out of a callback ends the node with exit code 3 and its message;
     anything else raised while the context is up is a real error and propagates.
     """
     # Installed before rclpy.init, so rclpy's own handlers chain to these.
@@ -93,13 +105,19 @@ def spin_node(
         print(f'{prog}: {e}', file=sys.stderr)
         rclpy.try_shutdown()
         sys.exit(1)
+    fault: NodeFault | None = None
     try:
         run(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except NodeFault as e:
+        fault = e
     except Exception:
         if rclpy.ok() and not _stopping:
             raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    if fault is not None:
+        print(f'{prog}: fault: {fault}', file=sys.stderr, flush=True)
+        sys.exit(FAULT_EXIT_CODE)
