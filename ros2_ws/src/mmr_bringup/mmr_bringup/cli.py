@@ -53,7 +53,7 @@ from mmr_bringup.graph import (
 )
 from mmr_bringup.metrics import METRIC_KEYS, run_health, summary_table
 from mmr_bringup.param_tool import add_arguments as add_param_arguments
-from mmr_bringup.param_tool import run_param
+from mmr_bringup.param_tool import domain_id_arg, run_param
 from mmr_bringup.report import add_arguments as add_report_arguments
 from mmr_bringup.report import report_run, run_report
 from mmr_bringup.report_data import ReportError, read_run, run_metrics
@@ -305,6 +305,11 @@ def run(args: argparse.Namespace) -> int:
         kill = _kill_target(getattr(args, 'kill', None), specs)
     except ValueError as exc:  # e.g. a grasp that cannot be reached at the start
         print(f'mmr run: {exc}', file=sys.stderr)
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+        return 2
+    except OSError as exc:  # --out is a file, or a place this user cannot write
+        print(f'mmr run: --out {out}: cannot write the run files: {exc}', file=sys.stderr)
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
         return 2
@@ -606,7 +611,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
-    p_run.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a fresh one)')
+    p_run.add_argument(
+        '--domain-id', type=domain_id_arg, help='ROS_DOMAIN_ID 0..232 (default: a fresh one)'
+    )
     p_run.add_argument(
         '--no-record',
         action='store_true',

@@ -424,17 +424,21 @@ def write_run_files(
     ``world.yaml`` (the sim's world) and ``params.yaml`` (a ``ros__parameters`` section per node).
 
     ``specs_for(world_file)`` gives the node list (:func:`node_specs` with the run's options).
-    Returns the node list and the params.yaml path.
+    Returns the node list and the params.yaml path. Everything is resolved before the first file
+    is written: a run refused on the way (e.g. a grasp out of reach) writes nothing.
     """
-    write_effective_scenario(scenario, out_dir)
     world_file = out_dir / 'world.yaml'
     specs = specs_for(world_file)
+    world = None
     if any(s.executable == 'sim' for s in specs):
         if isinstance(scenario, FormationScenario):
-            _write_yaml(world_file, scenario.world())
+            world = scenario.world()
         else:
-            _write_yaml(world_file, sim_world(scenario, placements(scenario)))
+            world = sim_world(scenario, placements(scenario))
     params = {s.fqn(): {'ros__parameters': dict(s.parameters)} for s in specs}
+    write_effective_scenario(scenario, out_dir)
+    if world is not None:
+        _write_yaml(world_file, world)
     path = out_dir / 'params.yaml'
     _write_yaml(path, params)
     return specs, path

@@ -20,10 +20,29 @@ from typing import Any
 
 import yaml
 
-__all__ = ['add_arguments', 'run_param']
+__all__ = ['DOMAIN_IDS', 'add_arguments', 'domain_id_arg', 'run_param']
 
 #: Wall seconds to wait for the node's parameter services [s].
 _TIMEOUT = 10.0
+
+
+#: The ROS_DOMAIN_ID values Fast DDS can open on Linux (its ports overflow above 232; the
+#: ROS 2 docs advise 0..101 so as to stay clear of the ephemeral ports).
+DOMAIN_IDS = range(0, 233)
+
+
+def domain_id_arg(text: str) -> int:
+    """``--domain-id`` of ``mmr run`` and ``mmr param``: a whole number in :data:`DOMAIN_IDS`
+    (``-1`` used to run in domain 0)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a whole number') from None
+    if value not in DOMAIN_IDS:
+        raise argparse.ArgumentTypeError(
+            f'{value} is outside 0..232 (ROS 2 on Linux: 0..101 advised)'
+        )
+    return value
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -35,7 +54,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument('name', help='parameter name, e.g. gains.K_B')
     s.add_argument('value', help='the value, as YAML (30.0, "[1.0, 0.0, 0.0]", true)')
     for q in (d, s):
-        q.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID of the run (mmr run prints it)')
+        q.add_argument(
+            '--domain-id', type=domain_id_arg, help='ROS_DOMAIN_ID of the run (mmr run prints it)'
+        )
 
 
 def _value(v) -> Any:

@@ -277,3 +277,43 @@ def test_no_record_records_only_what_the_metrics_read(tmp_path):
     fonly = node_specs(fsc, bag=tmp_path / 'g', metrics_only=True)[-1].parameters
     assert fonly['topics'] == formation_metric_topics(['mmr1', 'mmr2'])
     assert fonly['topics'][:2] == ['/leader/odom', '/sim/status']
+
+
+@pytest.mark.parametrize(
+    ('value', 'message'),
+    [('-1', '-1 is outside 0..232'), ('233', '233 is outside 0..232'), ('x', "'x' is not")],
+)
+def test_domain_id_out_of_range_is_refused_before_anything_starts(capsys, value, message):
+    """``--domain-id -1`` used to run in domain 0 (rcl's default for a negative id)."""
+    from mmr_bringup.cli import main
+
+    for argv in (
+        ['run', 'ch4_sim', '--domain-id', value],
+        ['param', 'dump', '/sim', '--domain-id', value],
+    ):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 2
+        assert f'argument --domain-id: {message}' in capsys.readouterr().err
+
+
+def test_a_refused_run_writes_nothing(tmp_path, capsys):
+    """The run files are written only once everything is resolved (scenario.yaml used to be
+    written, and an earlier run's overwritten, before the node list was refused)."""
+    from mmr_bringup.cli import main
+    from mmr_bringup.graph import scenario_path, write_run_files
+    from mmr_control.scenario import Scenario
+
+    sc = Scenario.load(scenario_path('ch4_sim'))
+
+    def refuse(world_file):
+        raise ValueError('mmr1: grasp out of reach')
+
+    with pytest.raises(ValueError, match='out of reach'):
+        write_run_files(sc, tmp_path / 'run', refuse)
+    assert not (tmp_path / 'run').exists()
+    # --out below a file: one clear line, exit 2, nothing started.
+    (tmp_path / 'file').write_text('')
+    assert main(['run', 'ch4_sim', '--out', str(tmp_path / 'file' / 'run')]) == 2
+    err = capsys.readouterr().err
+    assert f'mmr run: --out {tmp_path}/file/run: cannot write the run files:' in err

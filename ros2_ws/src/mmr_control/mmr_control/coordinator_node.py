@@ -237,6 +237,7 @@ class CoordinatorNode(Node):
             t = self._frozen_t
         elif t >= self.duration and self.phase == 'running':
             self.phase = 'finished'
+            self.get_logger().info(f'trajectory finished at t = {t:.3f} s (holding its end)')
         self._last_elapsed = t
         desired = self.trajectory.sample(t)
         M = pose_to_se3(state.pose)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -183,6 +184,11 @@ class Scenario:
         for key in ('name', 'params', 'law', 'gains', 'duration', 'robots', 'trajectory'):
             if key not in data:
                 raise fail(f'missing key {key!r}')
+        if not _is_safe_name(data['name']):
+            raise fail(
+                f'name: {data["name"]!r} names the run folder (runs/<name>-<law>-<time>): '
+                'letters, digits, "_", "-" and "." only, not starting with "."'
+            )
         params = data['params']
         if params not in _PARAMETER_SETS:
             raise fail(f'params: unknown parameter set {params!r}; known: {list(_PARAMETER_SETS)}')
@@ -280,10 +286,9 @@ class Scenario:
 
 # -- helpers -------------------------------------------------------------------------------------
 def _positive(value: Any, key: str, fail) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise fail(f'{key}: expected a number, got {value!r}') from None
+    if not _is_number(value):
+        raise fail(f'{key}: expected a number, got {value!r}')
+    v = float(value)
     if not (math.isfinite(v) and v > 0.0):
         raise fail(f'{key}: must be a positive number, got {value!r}')
     return v
@@ -298,10 +303,15 @@ def _robots(spec: Any, count: int | None, fail) -> tuple[ScenarioRobot, ...]:
             raise fail(f'robots: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
         if spec.get('layout') != 'ring':
             raise fail("robots: a mapping must say layout: ring (or give a list of robots)")
-        n = int(spec.get('count', 2) if count is None else count)
+        n = spec.get('count', 2) if count is None else count
+        if not _is_int(n):
+            raise fail(f'robots.count: expected a whole number of robots, got {n!r}')
         radius = _positive(spec.get('radius'), 'robots.radius', fail)
-        height = float(spec.get('height', 0.0))
-        yaw0 = float(spec.get('yaw0', -math.pi / 2))
+        height, yaw0 = spec.get('height', 0.0), spec.get('yaw0', -math.pi / 2)
+        for key, v in (('height', height), ('yaw0', yaw0)):
+            if not _finite(v):
+                raise fail(f'robots.{key}: expected a number, got {v!r}')
+        height, yaw0 = float(height), float(yaw0)
         if n < 2:
             raise fail(f'robots: a team needs at least 2 robots to carry the object, got {n}')
         team = []
@@ -359,11 +369,25 @@ def _robots(spec: Any, count: int | None, fail) -> tuple[ScenarioRobot, ...]:
     return tuple(team)
 
 
+_SAFE_NAME = re.compile(r'[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}')
+
+
+def _is_safe_name(v: Any) -> bool:
+    """A name used as a path component: no separators, no ``..``, no leading dot."""
+    return isinstance(v, str) and _SAFE_NAME.fullmatch(v) is not None
+
+
+def _is_number(v: Any) -> bool:
+    """An int or float of YAML (``true`` and ``'1.5'`` are not numbers)."""
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
 def _finite(v: Any) -> bool:
-    try:
-        return math.isfinite(float(v))
-    except (TypeError, ValueError):
-        return False
+    return _is_number(v) and math.isfinite(v)
 
 
 def _observer(spec: Any, fail) -> dict[str, Any]:

@@ -117,6 +117,34 @@ def _bad(**changes):
         (_bad(duration=-3), {}, 'duration: must be a positive number'),
         (_bad(speed=3), {}, r"unknown key\(s\) \['speed'\]"),
         (_bad(world={'robots': []}), {}, r"world: \['robots'\] are given at the top level"),
+        # Accepted before (docs/safety.md): booleans and strings as numbers, fractional counts,
+        # names that reach outside runs/.
+        (
+            _bad(
+                robots=[
+                    {'name': 'mmr1', 'grasp': [0, 0.5, 0, 0, 0, True]},
+                    {'name': 'mmr2', 'grasp': [0, -0.5, 0, 0, 0, 0]},
+                ]
+            ),
+            {},
+            r'robots\[0\].grasp: expected 6 numbers',
+        ),
+        (_bad(duration='3'), {}, "duration: expected a number, got '3'"),
+        (_bad(duration=True), {}, 'duration: expected a number, got True'),
+        (
+            _bad(robots={'layout': 'ring', 'count': 2.9, 'radius': 0.5}),
+            {},
+            'robots.count: expected a whole',
+        ),
+        (_bad(robots={'layout': 'ring', 'count': 'three', 'radius': 0.5}), {}, 'robots.count'),
+        (
+            _bad(robots={'layout': 'ring', 'radius': 0.5, 'height': [1]}),
+            {},
+            r'robots.height: expected a number',
+        ),
+        (_bad(name='../../etc/x'), {}, r"name: '../../etc/x' names the run folder"),
+        (_bad(name='.hidden'), {}, 'not starting with'),
+        (_bad(name='a b'), {}, 'letters, digits'),
     ],
 )
 def test_bad_scenarios_are_one_clear_error(data, kwargs, match):
