@@ -133,3 +133,59 @@ def test_timer_mode_refuses_an_input_stamped_ahead_and_goes_on(tmp_path, ros_env
         feeder.close()
         proc.terminate()
         proc.communicate(timeout=20)
+
+
+def test_timer_mode_stops_commanding_when_an_input_falls_silent(tmp_path, ros_env, ros_domain_id):
+    """The coordinator falls silent (its contact_reference stops; joint states go on): before,
+    the controller drove on the last reference for as long as it ran. Now its commands stop
+    once the reference is INPUT_TIMEOUT (0.1 s) old, and after INPUT_FAULT_TIMEOUT (1 s) it
+    stops (exit 3) naming the silent input."""
+    from mmr_control.controller_node import INPUT_FAULT_TIMEOUT, INPUT_TIMEOUT
+
+    sc, path = params_file(tmp_path, law='computed_torque')
+    data = yaml.safe_load(path.read_text())
+    data['/mmr1/controller']['ros__parameters']['trigger'] = 'timer'
+    path.write_text(yaml.safe_dump(data))
+    proc = start_controller(path, ros_env)
+    feeder = Feeder(ros_domain_id, sc)
+    period_ns = int(round(sc.control_period * 1e9))
+    try:
+        _wait_ready(feeder, proc)
+
+        def publish(with_reference: bool) -> int:
+            ns = time.time_ns()
+            js, odom, ref = feeder.inputs(0, ns=ns)
+            for m in (js, odom, ref):
+                set_stamp_ns(m.header, ns)
+            if with_reference:
+                feeder.pub_ref.publish(ref)
+            feeder.pub_js.publish(js)
+            feeder.pub_odom.publish(odom)
+            return ns
+
+        t_end = time.monotonic() + 30
+        while len(feeder.commands) < 20 and time.monotonic() < t_end:
+            last_ref_ns = publish(True)
+            time.sleep(0.02)
+        assert len(feeder.commands) >= 20, 'no commands in timer mode'
+        silent_from = time.monotonic()
+        t_end = silent_from + 20
+        while proc.poll() is None and time.monotonic() < t_end:
+            publish(False)  # joint states and odometry go on, the reference does not
+            time.sleep(0.02)
+        stopped_after = time.monotonic() - silent_from
+        out, err = proc.communicate(timeout=20)
+        assert proc.returncode == 3, err
+        assert 'controller: fault: mmr1: contact_reference silent for' in err
+        assert stopped_after >= INPUT_FAULT_TIMEOUT  # not before its bound
+        # No command was computed on joint states much newer than the last reference (the
+        # commands carry their joint state's period): the margin is the feeder's own latency.
+        newest = max(feeder.commands) * period_ns
+        assert newest <= last_ref_ns + int((INPUT_TIMEOUT + 0.4) * 1e9), (
+            newest - last_ref_ns
+        ) * 1e-9
+    finally:
+        feeder.close()
+        if proc.poll() is None:
+            proc.terminate()
+            proc.communicate(timeout=20)

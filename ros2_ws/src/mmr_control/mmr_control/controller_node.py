@@ -33,7 +33,13 @@ from sensor_msgs.msg import JointState
 
 from mmr_control.force_observer import ForceObserver, observer_model
 from mmr_control.inbox import PeriodInbox
-from mmr_control.input_check import joint_state_fault, output_fault, period_fault, stamp_fault
+from mmr_control.input_check import (
+    joint_state_fault,
+    output_fault,
+    period_fault,
+    stalest,
+    stamp_fault,
+)
 from mmr_control.laws import make_robot_controller
 from mmr_control.laws.base import RobotReference, RobotState
 from mmr_control.model import MMRModel
@@ -63,8 +69,14 @@ INPUT_FAULT_PERIODS = 5
 #: Timer mode: inputs stamped more than this ahead of the node's clock are rejected [ns] (at
 #: least 4 control periods).
 MAX_AHEAD_NS = 50_000_000
+#: Timer mode: an input silent this long (wall time since it last arrived) stops the commands
+#: (the backend's watchdog then acts) [s] ...
+INPUT_TIMEOUT = 0.1
+#: ... and this long stops the controller (NodeFault) [s].
+INPUT_FAULT_TIMEOUT = 1.0
 _JOINT_NAMES = list(ACTUATED_JOINTS)
 _INDEX = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
+_INPUTS = ('joint_states', 'odom', 'contact_reference')
 
 
 class ControllerNode(Node):
@@ -86,7 +98,7 @@ class ControllerNode(Node):
         )
         on_change(self, self.gain_specs, self._set_gains, VALIDATORS)
         self._index = _INDEX
-        self._inbox = PeriodInbox(('joint_states', 'odom', 'contact_reference'), self.period_ns)
+        self._inbox = PeriodInbox(_INPUTS, self.period_ns)
         self._wrench: WrenchStamped | None = None
         # The force observer runs on every new joint state (its applied efforts are the torque
         # held over the period before it; the last command if the backend gives no efforts).
@@ -103,6 +115,8 @@ class ControllerNode(Node):
         self.rejected_inputs = 0  # inputs refused by mmr_control.input_check [-]
         self._rejected_in_row = 0  # control periods in a row run on a held command [-]
         self._max_ahead_ns = max(MAX_AHEAD_NS, 4 * self.period_ns)
+        self._arrived: dict[str, float] = {}  # input -> time.monotonic() it last arrived
+        self._held_for: str | None = None  # timer mode: the silent input commands wait for
         self._steps = 0
         self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
         self._cmd_msg = JointEffortCommand()  # filled and published every period
@@ -209,10 +223,34 @@ class ControllerNode(Node):
         self._pub_estimate.publish(m)
 
     def _take(self, name: str, m) -> None:
+        self._arrived[name] = time.monotonic()
         self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
 
     def _on_timer(self) -> None:
+        if len(self._arrived) == len(_INPUTS) and self._silent():
+            return
         self._inbox.tick('joint_states', lambda m: stamp_ns(m.header), self._act)
+
+    def _silent(self) -> bool:
+        """Timer mode: no command while an input is silent beyond INPUT_TIMEOUT (the stale one
+        is not acted on), a fault beyond INPUT_FAULT_TIMEOUT. Lockstep needs none of this: a
+        period is answered only once all its inputs are there."""
+        name, silent = stalest(self._arrived, time.monotonic())
+        if silent > INPUT_FAULT_TIMEOUT:
+            raise NodeFault(
+                f'{self.robot}: {name} silent for {silent:.2f} s (limit {INPUT_FAULT_TIMEOUT:g} '
+                f's); no more commands from this controller'
+            )
+        if silent > INPUT_TIMEOUT:
+            if self._held_for != name:
+                self._held_for = name
+                self.get_logger().warning(
+                    f'{self.robot}: {name} silent for {silent:.2f} s: no commands until it is '
+                    f'back (stop at {INPUT_FAULT_TIMEOUT:g} s)'
+                )
+            return True
+        self._held_for = None
+        return False
 
     def _act(self, k: int, ns: int, got: dict) -> bool:
         self._control(k, ns, got['joint_states'], got['odom'], got['contact_reference'])

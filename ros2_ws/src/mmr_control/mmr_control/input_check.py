@@ -11,12 +11,14 @@ on a fault and within which time).
 * :func:`output_fault` — the torques and the adapted estimates after the step are finite (the
   law's state is then lost: the controller stops);
 * :func:`stamp_fault` — an input stamped ahead of the node's clock (one such joint state used to
-  stay the "newest" for the rest of a timer-mode run).
+  stay the "newest" for the rest of a timer-mode run);
+* :func:`stalest` — timer mode: the input silent the longest (a stopped coordinator used to
+  leave both robots driving on its last reference).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -84,3 +86,12 @@ def stamp_fault(stamp_ns: int, now_ns: int, max_ahead_ns: int) -> str | None:
             f'(more than {max_ahead_ns * 1e-9:g} s)'
         )
     return None
+
+
+def stalest(arrived: Mapping[str, float], now: float) -> tuple[str, float] | None:
+    """The input that arrived longest ago and its silence ``now - arrival`` [s] (monotonic
+    clock: no stamp, so clock offsets between hosts do not matter); None before any."""
+    if not arrived:
+        return None
+    name = min(arrived, key=arrived.__getitem__)
+    return name, now - arrived[name]

@@ -79,3 +79,13 @@ def test_stamp_ahead():
     msg = stamp_fault(1_050_000_001, 1_000_000_000, 50_000_000)
     assert msg is not None and 'ahead' in msg and '0.05 s' in msg
     assert stamp_fault(0, 10**12, 50_000_000) is None  # old is not "ahead" (staleness: open)
+
+
+def test_stalest_input():
+    from mmr_control.input_check import stalest
+
+    assert stalest({}, 5.0) is None
+    assert stalest({'joint_states': 4.9, 'contact_reference': 3.0, 'odom': 4.95}, 5.0) == (
+        'contact_reference',
+        2.0,
+    )
