@@ -241,8 +241,14 @@ def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] |
     return match[0], t
 
 
+#: ``mmr run``'s exit code when the run was stopped through the coordinator's (or the formation
+#: leader's) ``~/stop`` service: not a failure of the stack, not a finished run either.
+STOPPED_EXIT_CODE = 4
+
+
 def run(args: argparse.Namespace) -> int:
-    """``mmr run``: returns the process exit code."""
+    """``mmr run``: returns the process exit code (0 finished and healthy, 1 failed, 2 refused
+    before start, :data:`STOPPED_EXIT_CODE` stopped by ``~/stop``, 130 Ctrl-C)."""
     try:
         path = scenario_path(args.scenario)
         if scenario_kind(path) == 'formation':
@@ -335,6 +341,7 @@ def run(args: argparse.Namespace) -> int:
     )
     head = 'leader' if formation else 'coordinator'
     killed: str | None = None
+    stopped: str | None = None  # why the head stopped the run (its ~/stop service)
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
     progress = _Progress(sys.stdout)
@@ -382,6 +389,9 @@ def run(args: argparse.Namespace) -> int:
                 failure = f'{head}: ' + '; '.join(monitor.coordinator_errors)
                 break
             if monitor.phase == 'finished':
+                break
+            if monitor.phase == 'stopped':
+                stopped = f'stopped by /{head}/stop at t = {monitor.elapsed:.3f} s'
                 break
             if monitor.backend_error is not None:
                 failure = f'the backend reports a fault: {monitor.backend_error}'
@@ -434,6 +444,9 @@ def run(args: argparse.Namespace) -> int:
     if failure:
         print(f'mmr run: {failure}', file=sys.stderr)
         result = 1
+    elif stopped:
+        print(f'mmr run: {stopped}; every node stopped', file=sys.stderr)
+        failure, result = stopped, STOPPED_EXIT_CODE
     elif interrupted:
         print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
         result = 130
