@@ -138,8 +138,8 @@ def test_refused_run_configuration_is_one_line_and_exit_2(tmp_path, params, hw_y
     assert lines[-1].startswith('hw: ConfigError: ') and message in lines[-1], proc.stderr
 
 
-@pytest.fixture(scope='module')
-def rig(tmp_path_factory):
+def _rig(tmp_path_factory):
+    """The hw node of one robot over the emulators, with a probe node (a generator)."""
     radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
     base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
     domain = _domain()
@@ -212,6 +212,17 @@ def rig(tmp_path_factory):
     rclpy.shutdown(context=ctx)
     base_dev.close()
     dxl_dev.close()
+
+
+@pytest.fixture(scope='module')
+def rig(tmp_path_factory):
+    yield from _rig(tmp_path_factory)
+
+
+@pytest.fixture
+def fresh_rig(tmp_path_factory):
+    """A rig of its own, for a test that latches a fault."""
+    yield from _rig(tmp_path_factory)
 
 
 def test_object_state_at_rest_is_robot_1_forward_kinematics(rig):
@@ -368,3 +379,37 @@ def test_servo_overload_faults_and_disables_the_arm(rig):
         assert bus.servos[i].word(71) == 0
     assert radio.boards[ADDR].commands[-1].enable is False
     assert rig['proc'].poll() is None
+
+
+def test_emergency_stop_is_the_latched_team_safe_stop(fresh_rig):
+    """/estop (mmr_ros.estop): wheels disabled, every servo torque off, latched: commands that
+    keep coming do not bring the torque back; the diagnostics say why (docs/safety.md)."""
+    from std_msgs.msg import Bool
+
+    probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
+    probe.run(0.5, TAU)
+    board = radio.boards[ADDR]
+    assert board.enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    pub = probe.create_publisher(Bool, '/estop', 10)
+    t0 = time.monotonic()
+
+    def torque_off():
+        pub.publish(Bool(data=True))
+        return all(bus.servos[i].table[24] == 0 for i in IDS)
+
+    assert probe.wait_for(torque_off, 10.0, TAU)
+    print(f'e-stop to every servo torque off: {time.monotonic() - t0:.3f} s (commands flowing)')
+    probe.run(1.0, TAU)  # commands keep coming: it stays off
+    for i in IDS:
+        assert bus.servos[i].table[24] == 0 and bus.servos[i].table[70] == 0
+        assert bus.servos[i].word(71) == 0
+    assert board.commands[-1].enable is False
+
+    def reported():
+        return probe.diag and any(
+            st.level == DiagnosticStatus.ERROR and 'emergency stop' in st.message
+            for st in probe.diag[-1].status
+        )
+
+    assert probe.wait_for(reported, 5.0)
+    assert fresh_rig['proc'].poll() is None  # still up, reporting

@@ -1,7 +1,13 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
-"""``/coordinator/stop`` ends an ``mmr run``: before, the coordinator froze the trajectory but
-the run never ended (its watcher waited for ``finished``). Now every node is stopped, the run
-exits with STOPPED_EXIT_CODE (4) saying when, and metrics.json says ``complete: false``."""
+"""An operator ends an ``mmr run``.
+
+* ``/coordinator/stop``: before, the coordinator froze the trajectory but the run never ended
+  (its watcher waited for ``finished``). Now every node is stopped, the run exits with
+  STOPPED_EXIT_CODE (4) saying when, and metrics.json says ``complete: false``.
+* the emergency stop (``/estop`` topic, ``/sim/estop`` service; mmr_ros.estop): every robot at
+  zero torque from the control period it arrived in (no joint state after it carries a torque),
+  the run ends with ESTOP_EXIT_CODE (5) naming it.
+"""
 
 import time
 
@@ -11,9 +17,13 @@ from graph_run import start
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from mmr_bringup.cli import STOPPED_EXIT_CODE
+from mmr_bringup.cli import ESTOP_EXIT_CODE, STOPPED_EXIT_CODE
+from mmr_msgs.msg import CoordinatorStatus, SimStatus
+from mmr_ros import qos
 
 pytestmark = pytest.mark.system
 
@@ -54,3 +64,72 @@ def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_
     assert 0.0 <= t_stop < 30.0
     # Every node stopped cleanly on the way out (SIGINT), none was killed.
     assert set(m['exit_codes'].values()) <= {0, -2}, m['exit_codes']
+
+
+@pytest.mark.parametrize('how', ['topic', 'service'])
+def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, ros_domain_id, how):
+    out = tmp_path / 'run'
+    run = start(['run', 'ch4_sim', '--duration', '30', '--no-record', '--out', str(out)], ros_env)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = Node('operator', context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    seen = {'phase': '', 'estop_ns': None, 'efforts': []}
+
+    def on_coord(m):
+        seen['phase'] = m.phase
+
+    def on_sim(m):
+        if m.estop and seen['estop_ns'] is None:
+            seen['estop_ns'] = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+
+    def on_js(m):
+        seen['efforts'].append(
+            (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, list(m.effort))
+        )
+
+    node.create_subscription(CoordinatorStatus, '/coordinator/status', on_coord, qos.STATUS)
+    node.create_subscription(SimStatus, '/sim/status', on_sim, qos.STATUS)
+    node.create_subscription(JointState, '/mmr1/joint_states', on_js, qos.STATE)
+    pub = node.create_publisher(Bool, '/estop', 10)
+    client = node.create_client(Trigger, '/sim/estop')
+    try:
+        t_end = time.monotonic() + 240
+        while seen['phase'] != 'running' and time.monotonic() < t_end:
+            assert run.proc.poll() is None, run.wait().output
+            executor.spin_once(timeout_sec=0.1)
+        assert seen['phase'] == 'running'
+        t_run = time.monotonic() + 2.0  # 2 s of the run before the stop
+        while time.monotonic() < t_run:
+            executor.spin_once(timeout_sec=0.01)
+        if how == 'service':
+            assert client.wait_for_service(timeout_sec=30.0)
+            future = client.call_async(Trigger.Request())
+            executor.spin_until_future_complete(future, timeout_sec=30.0)
+            assert future.result() is not None and future.result().success
+        t_end = time.monotonic() + 120
+        while seen['estop_ns'] is None and time.monotonic() < t_end:
+            if how == 'topic':
+                pub.publish(Bool(data=True))
+            executor.spin_once(timeout_sec=0.02)
+        assert seen['estop_ns'] is not None, 'no /sim/status with estop'
+        while run.proc.poll() is None and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.02)
+        result = run.wait()
+    finally:
+        run.kill()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert result.returncode == ESTOP_EXIT_CODE, result.output
+    what = '/estop (data: true)' if how == 'topic' else '/sim/estop service'
+    assert f'mmr run: emergency stop: {what}; every node stopped' in result.stderr
+    assert result.metrics['complete'] is False and 'emergency stop' in result.metrics['failure']
+    before = [e for ns, e in seen['efforts'] if ns < seen['estop_ns'] - 10**7]
+    after = [e for ns, e in seen['efforts'] if ns >= seen['estop_ns']]
+    assert before and any(max(map(abs, e)) > 1.0 for e in before)  # the arms were working
+    assert after, 'no joint state after the stop'
+    assert all(max(map(abs, e)) == 0.0 for e in after)  # zero torque from then on
+    log = (out / 'logs' / 'sim.log').read_text()
+    assert 'EMERGENCY STOP' in log and 'every robot at zero torque from step' in log

@@ -60,6 +60,7 @@ from mmr_bringup.report_data import ReportError, read_run, run_metrics
 from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenarios
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
+from mmr_ros.estop import ESTOP_FAULT
 from mmr_ros.node_main import PARENT_ENV
 
 __all__ = ['main', 'executable_path', 'write_metrics']
@@ -244,11 +245,14 @@ def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] |
 #: ``mmr run``'s exit code when the run was stopped through the coordinator's (or the formation
 #: leader's) ``~/stop`` service: not a failure of the stack, not a finished run either.
 STOPPED_EXIT_CODE = 4
+#: ... and after an emergency stop (``/estop``, a backend's ``~/estop``; mmr_ros.estop).
+ESTOP_EXIT_CODE = 5
 
 
 def run(args: argparse.Namespace) -> int:
     """``mmr run``: returns the process exit code (0 finished and healthy, 1 failed, 2 refused
-    before start, :data:`STOPPED_EXIT_CODE` stopped by ``~/stop``, 130 Ctrl-C)."""
+    before start, :data:`STOPPED_EXIT_CODE` stopped by ``~/stop``, :data:`ESTOP_EXIT_CODE`
+    emergency stop, 130 Ctrl-C)."""
     try:
         path = scenario_path(args.scenario)
         if scenario_kind(path) == 'formation':
@@ -341,7 +345,8 @@ def run(args: argparse.Namespace) -> int:
     )
     head = 'leader' if formation else 'coordinator'
     killed: str | None = None
-    stopped: str | None = None  # why the head stopped the run (its ~/stop service)
+    stopped: str | None = None  # why an operator stopped the run (~/stop, or an e-stop)
+    result_code = 0  # its exit code then
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
     progress = _Progress(sys.stdout)
@@ -392,8 +397,17 @@ def run(args: argparse.Namespace) -> int:
                 break
             if monitor.phase == 'stopped':
                 stopped = f'stopped by /{head}/stop at t = {monitor.elapsed:.3f} s'
+                result_code = STOPPED_EXIT_CODE
+                break
+            sim = monitor.sim_status
+            if sim is not None and getattr(sim, 'estop', ''):
+                stopped = f'{ESTOP_FAULT}: {sim.estop}'
+                result_code = ESTOP_EXIT_CODE
                 break
             if monitor.backend_error is not None:
+                if ESTOP_FAULT in monitor.backend_error:
+                    stopped, result_code = monitor.backend_error, ESTOP_EXIT_CODE
+                    break
                 failure = f'the backend reports a fault: {monitor.backend_error}'
                 break
             if monitor.phase == 'running' and run_start_status is None:
@@ -446,7 +460,7 @@ def run(args: argparse.Namespace) -> int:
         result = 1
     elif stopped:
         print(f'mmr run: {stopped}; every node stopped', file=sys.stderr)
-        failure, result = stopped, STOPPED_EXIT_CODE
+        failure, result = stopped, result_code
     elif interrupted:
         print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
         result = 130

@@ -30,6 +30,7 @@ from mmr_hw.errors import HwError
 from mmr_hw.hw_config import NODE_PARAMS, ROBOT_PARAMS, HwConfig, load_config_file, resolve
 from mmr_hw.hw_core import HardwareCore, HwState
 from mmr_msgs.msg import JointEffortCommand, ObjectState
+from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
 from mmr_ros.node_main import spin_node
 from mmr_ros.qos import COMMAND, STATE, STATUS
 
@@ -62,6 +63,10 @@ class HwNode(Node):
         self._pub_obj = self.create_publisher(ObjectState, '/object/state', STATE)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._last_status = None
+        # The team safe stop, latched (wheels disabled, then every servo torque off).
+        self.estop = EmergencyStop(
+            self, lambda why: self.core.team_fault('operator', f'{ESTOP_FAULT}: {why}')
+        )
         self.create_timer(1.0 / cfg.control_rate, self._control_cycle)
         self.create_timer(1.0 / cfg.diagnostics_rate, self._diagnostics)
         for rc in cfg.robots:

@@ -32,6 +32,7 @@ from mmr_control.node_config import VALIDATORS
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
 from mmr_ros.conversions import set_time_ns
+from mmr_ros.estop import EmergencyStop
 from mmr_ros.executor import LeanExecutor
 from mmr_ros.node_main import spin_node
 from mmr_ros.param_spec import load_spec
@@ -83,6 +84,8 @@ class SimNode(Node):
             )
             for i, r in enumerate(names)
         ]
+        self._status_due = False
+        self.estop = EmergencyStop(self, self._on_estop)
         self._executor = LeanExecutor(context=self.context)
         self._executor.add_node(self)
         self._status_wall = time.monotonic()
@@ -151,7 +154,18 @@ class SimNode(Node):
             self._latest[i] = (time.monotonic(), msg)
             self._fresh[i] = True
 
+    def _on_estop(self, reason: str) -> None:
+        """Zero torque for every robot from this control period on; status at once."""
+        for i in range(self.n):
+            self.world.torque_off(i)
+        self.get_logger().error(
+            f'every robot at zero torque from step {self.world.step_count} on ({reason})'
+        )
+        self._status_due = True  # the next period publishes /sim/status
+
     def _apply(self, i: int, msg: JointEffortCommand) -> None:
+        if self.estop.active:
+            return  # no command applies after an emergency stop: zero torque is held
         result = self.world.set_command(i, list(msg.name), list(msg.effort))
         if result != 'ok':
             self.get_logger().warning(
@@ -328,8 +342,9 @@ class SimNode(Node):
 
     def _maybe_status(self, s: WorldState, force: bool = False) -> None:
         now = time.monotonic()
-        if not force and now - self._status_wall < self.status_period:
+        if not (force or self._status_due) and now - self._status_wall < self.status_period:
             return
+        self._status_due = False
         msg = SimStatus()
         msg.header.stamp = _stamp(s.time)
         msg.mode = self.mode
@@ -344,6 +359,7 @@ class SimNode(Node):
         msg.grasp_error = s.grasp_error
         msg.grasp_error_max = s.grasp_error_max
         msg.late_periods = self.late_periods
+        msg.estop = self.estop.reason
         wall = now - self._status_wall
         msg.real_time_factor = (s.time - self._status_sim) / wall if wall > 0 else 0.0
         self._status_wall, self._status_sim = now, s.time

@@ -489,6 +489,10 @@ class SimWorld:
             return 'non-finite effort'
         return None
 
+    def torque_off(self, i: int) -> None:
+        """Robot ``i`` holds zero torque until its next command (the emergency stop)."""
+        self.robots[i].tau[:] = 0.0
+
     def miss(self, i: int) -> None:
         """Robot ``i`` sent no command for this period: count it and hold zero torque."""
         self.robots[i].missed += 1
