@@ -413,3 +413,39 @@ def test_emergency_stop_is_the_latched_team_safe_stop(fresh_rig):
 
     assert probe.wait_for(reported, 5.0)
     assert fresh_rig['proc'].poll() is None  # still up, reporting
+
+
+def test_servos_lose_torque_when_the_hw_node_is_killed(fresh_rig):
+    """SIGKILL of the hw node mid-run: before, every MX-64T kept Torque Enable = 1 and its last
+    Goal Torque for as long as it was watched (protocol 1.0 has no bus watchdog). The guardian
+    (mmr_hw.guardian) it started broadcasts torque off once it is gone."""
+    import signal
+
+    probe, bus = fresh_rig['probe'], fresh_rig['bus']
+    probe.run(0.5, TAU)
+    assert all(bus.servos[i].table[24] == 1 for i in IDS)
+    assert any(bus.servos[i].word(71) & mx64.MAGNITUDE_MAX for i in IDS)  # torque applied
+    t0 = time.monotonic()
+    fresh_rig['proc'].send_signal(signal.SIGKILL)
+    fresh_rig['proc'].wait(timeout=10)
+
+    def torque_off():
+        return all(
+            bus.servos[i].table[24] == 0
+            and bus.servos[i].table[70] == 0
+            and bus.servos[i].word(71) == 0
+            for i in IDS
+        )
+
+    end = time.monotonic() + 10.0
+    while not torque_off() and time.monotonic() < end:
+        time.sleep(0.005)
+    took = time.monotonic() - t0
+    assert torque_off(), 'the servos kept their torque after the hw node was killed'
+    print(f'SIGKILL to every servo torque off: {took * 1e3:.0f} ms')
+    end = time.monotonic() + 10.0
+    log = ''
+    while 'guardian: hw node' not in log and time.monotonic() < end:
+        time.sleep(0.05)
+        log = fresh_rig['log'].read_text()
+    assert 'torque off broadcast on 1 of 1 Dynamixel buses' in log, log[-2000:]

@@ -14,6 +14,8 @@ as they arrive. Configuration: :mod:`mmr_hw.hw_config` (explicit parameters, con
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 import sys
 import time
 
@@ -44,6 +46,10 @@ class HwNode(Node):
         self.core = HardwareCore(cfg, log=self._log)
         now = time.monotonic()
         self.core.configure(now)
+        # Before torque is enabled: the servos get torque off even if this process is killed.
+        self._guardian = start_guardian(
+            [(rc['dynamixel_port'], rc['dynamixel_baud']) for rc in cfg.robots]
+        )
         self.core.activate(now)
         names = self.core.robot_names
         self._pub_js = [
@@ -199,6 +205,15 @@ class HwNode(Node):
             self.core.deactivate()
             self.core.close()
         super().destroy_node()
+
+
+def start_guardian(buses: list[tuple[str, int]]) -> subprocess.Popen:
+    """Start :mod:`mmr_hw.guardian` for this process and its Dynamixel ``(url, baud)`` buses,
+    in a session of its own (it outlives this process to turn every servo's torque off)."""
+    args = [sys.executable, '-m', 'mmr_hw.guardian', '--pid', str(os.getpid())]
+    for url, baud in dict.fromkeys(buses):
+        args += ['--bus', str(url), str(int(baud))]
+    return subprocess.Popen(args, start_new_session=True, stdin=subprocess.DEVNULL)
 
 
 class _StartError(Exception):
