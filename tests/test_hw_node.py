@@ -449,3 +449,27 @@ def test_servos_lose_torque_when_the_hw_node_is_killed(fresh_rig):
         time.sleep(0.05)
         log = fresh_rig['log'].read_text()
     assert 'torque off broadcast on 1 of 1 Dynamixel buses' in log, log[-2000:]
+
+
+def test_a_second_command_publisher_is_a_team_fault(fresh_rig):
+    """Command authority: before, a rogue publisher at 100 Hz drove both arms at 2 N·m and the
+    wheels to their clamp. Now a second publisher on a command topic latches the team safe stop
+    naming it."""
+    probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
+    probe.run(0.5, TAU)
+    assert radio.boards[ADDR].enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    rogue = probe.create_publisher(JointEffortCommand, '/mmr1/effort_command', COMMAND)
+
+    def faulted():
+        return probe.diag and any(
+            st.level == DiagnosticStatus.ERROR and 'command authority' in st.message
+            for st in probe.diag[-1].status
+        )
+
+    assert probe.wait_for(faulted, 15.0, TAU)
+    for i in IDS:
+        assert bus.servos[i].table[24] == 0 and bus.servos[i].word(71) == 0
+    assert radio.boards[ADDR].commands[-1].enable is False
+    probe.destroy_publisher(rogue)
+    probe.run(0.5, TAU)  # latched: the rogue gone, commands flowing, still off
+    assert all(bus.servos[i].table[24] == 0 for i in IDS)

@@ -81,7 +81,7 @@ def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, 
         seen['phase'] = m.phase
 
     def on_sim(m):
-        if m.estop and seen['estop_ns'] is None:
+        if m.stopped and seen['estop_ns'] is None:
             seen['estop_ns'] = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
 
     def on_js(m):
@@ -113,7 +113,7 @@ def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, 
             if how == 'topic':
                 pub.publish(Bool(data=True))
             executor.spin_once(timeout_sec=0.02)
-        assert seen['estop_ns'] is not None, 'no /sim/status with estop'
+        assert seen['estop_ns'] is not None, 'no /sim/status with stopped'
         while run.proc.poll() is None and time.monotonic() < t_end:
             executor.spin_once(timeout_sec=0.02)
         result = run.wait()

@@ -256,3 +256,48 @@ def test_realtime_sim_serves_commands_again_after_falling_behind(ros_env, ros_do
     for i in range(2):
         missed = after.missed_commands[i] - resumed.missed_commands[i]
         assert missed < steps // 2, (i, missed, steps)
+
+
+@pytest.mark.parametrize('rogue', ['second publisher', 'future step'])
+def test_a_second_command_source_stops_every_robot(ros_env, ros_domain_id, rogue):
+    """Command authority (docs/safety.md): before, a second publisher that pre-published
+    commands for steps not yet reached had 251 of 251 lockstep steps applied (the sim keeps the
+    first command per step). Now a second publisher on a command topic, or a command for a step
+    the sim has not reached, is a fault: every robot at zero torque from then on, latched, and
+    /sim/status.stopped says why."""
+    cmd = Commander(ros_domain_id, 2)
+    proc = start_sim(ros_env, 'command_timeout:=0.5', 'startup_timeout:=20.0')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = Node('rogue', context=ctx)
+    try:
+        assert cmd.wait(lambda: cmd.status is not None and cmd.status.step > 40, 60.0)
+        assert cmd.status.stopped == ''
+        if rogue == 'second publisher':
+            node.create_publisher(JointEffortCommand, '/mmr1/effort_command', qos.COMMAND)
+        else:  # through the one publisher there is (the count cannot see it)
+            pub = cmd.pubs[0]
+            k = cmd.status.step + 1000
+            t_end = time.monotonic() + 20
+            while not (cmd.status and cmd.status.stopped) and time.monotonic() < t_end:
+                pub.publish(JointEffortCommand(step=k, name=JOINTS, effort=[50.0] * 6))
+                time.sleep(0.05)
+        assert cmd.wait(lambda: bool(cmd.status.stopped), 30.0)
+        why = cmd.status.stopped
+        stopped_at = cmd.status.step
+        assert cmd.wait(lambda: cmd.status.step > stopped_at + 20, 30.0)  # it steps on...
+        later = [e for k, (_, _, e) in cmd.states[0].items() if k > stopped_at]
+        assert later and all(max(map(abs, e)) == 0.0 for e in later)  # ...at zero torque
+        rc, err = stop(proc)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        cmd.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert why.startswith('command authority: /mmr1/effort_command ')
+    if rogue == 'second publisher':
+        assert 'has 2 publishers' in why
+    else:
+        assert 'carried step' in why
+    assert rc == 0, err

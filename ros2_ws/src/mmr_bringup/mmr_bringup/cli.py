@@ -400,9 +400,12 @@ def run(args: argparse.Namespace) -> int:
                 result_code = STOPPED_EXIT_CODE
                 break
             sim = monitor.sim_status
-            if sim is not None and getattr(sim, 'estop', ''):
-                stopped = f'{ESTOP_FAULT}: {sim.estop}'
-                result_code = ESTOP_EXIT_CODE
+            why = getattr(sim, 'stopped', '') if sim is not None else ''
+            if why.startswith(ESTOP_FAULT):
+                stopped, result_code = why, ESTOP_EXIT_CODE
+                break
+            if why:
+                failure = f'the sim stopped every robot: {why}'
                 break
             if monitor.backend_error is not None:
                 if ESTOP_FAULT in monitor.backend_error:

@@ -256,7 +256,7 @@ def make_run(
                     grasp_error_max=1e-4 * (1 + k / T),
                     real_time_factor=0.5,
                     late_periods=0,
-                    estop="",
+                    stopped="",
                 ),
                 ns,
             )

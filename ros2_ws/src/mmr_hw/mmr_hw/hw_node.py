@@ -59,13 +59,15 @@ class HwNode(Node):
         self._pub_wrench = [
             self.create_publisher(WrenchStamped, f'/{r}/ee_wrench', STATE) for r in names
         ]
-        for i, r in enumerate(names):
+        self._cmd_subs = [
             self.create_subscription(
                 JointEffortCommand,
                 f'/{r}/effort_command',
                 lambda msg, i=i: self.core.set_command(i, msg.name, msg.effort, time.monotonic()),
                 COMMAND,
             )
+            for i, r in enumerate(names)
+        ]
         self._pub_obj = self.create_publisher(ObjectState, '/object/state', STATE)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._last_status = None
@@ -133,6 +135,13 @@ class HwNode(Node):
     def _control_cycle(self) -> None:
         if self.core.fault:
             return
+        for r, sub in zip(self.core.robot_names, self._cmd_subs, strict=True):
+            n = sub.get_publisher_count()  # 2 µs
+            if n > 1:  # only the robot's own controller may command it (docs/safety.md)
+                self.core.team_fault(
+                    r, f'command authority: /{r}/effort_command has {n} publishers'
+                )
+                return
         self.core.write(time.monotonic())
         state = self.core.read(time.monotonic())
         if not state.fault:

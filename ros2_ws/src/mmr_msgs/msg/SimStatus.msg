@@ -26,6 +26,7 @@ float64 real_time_factor
 # since start [-] (the schedule then restarts from that moment: the sim fell behind real time);
 # always 0 in lockstep.
 uint64 late_periods
-# Emergency stop (mmr_ros.estop: /estop or /sim/estop): '' none, else what triggered it; every
-# robot gets zero torque from the control period it arrived in, for the rest of the run.
-string estop
+# '' while running; else why every robot holds zero torque, from the control period it came in
+# and for the rest of the run: 'emergency stop: <what triggered it>' (mmr_ros.estop: /estop,
+# /sim/estop) or 'command authority: <why>' (a second command source).
+string stopped

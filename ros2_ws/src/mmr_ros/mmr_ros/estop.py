@@ -12,7 +12,7 @@ Two ways in, for any operator tool:
 It latches: ``data: false`` does not release it; the backend node must be restarted. The backend
 puts every robot in its safe state from the next control period on (sim: zero torque for every
 robot; hw: the team safe stop, wheels disabled then every servo torque off) and reports it
-(``/sim/status.estop``, the hw diagnostics at ERROR), and ``mmr run`` ends the run with exit code
+(``/sim/status.stopped``, the hw diagnostics at ERROR), and ``mmr run`` ends the run with exit code
 5.
 """
 

@@ -32,7 +32,7 @@ from mmr_control.node_config import VALIDATORS
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
 from mmr_ros.conversions import set_time_ns
-from mmr_ros.estop import EmergencyStop
+from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
 from mmr_ros.executor import LeanExecutor
 from mmr_ros.node_main import spin_node
 from mmr_ros.param_spec import load_spec
@@ -42,6 +42,8 @@ from mmr_sim.layout import default_world
 from mmr_sim.world import SimWorld, WorldState
 
 MODES = ('lockstep', 'realtime')
+#: The start of a command-authority fault's text.
+COMMAND_AUTHORITY = 'command authority'
 
 
 class SimNode(Node):
@@ -85,7 +87,9 @@ class SimNode(Node):
             for i, r in enumerate(names)
         ]
         self._status_due = False
-        self.estop = EmergencyStop(self, self._on_estop)
+        #: '' while running; else why every robot holds zero torque (safe_stop).
+        self.stopped = ''
+        self.estop = EmergencyStop(self, lambda why: self.safe_stop(f'{ESTOP_FAULT}: {why}'))
         self._executor = LeanExecutor(context=self.context)
         self._executor.add_node(self)
         self._status_wall = time.monotonic()
@@ -148,24 +152,47 @@ class SimNode(Node):
     # --- commands ------------------------------------------------------------------------------
     def _on_command(self, i: int, msg: JointEffortCommand) -> None:
         if self.mode == 'lockstep':
-            if msg.step >= self.world.step_count and msg.step not in self._by_step[i]:
+            k = self.world.step_count
+            if msg.step > k:
+                # A controller answers the state it was sent: step k at most. A command for a
+                # step not yet reached comes from another source (it would be applied first).
+                self.safe_stop(
+                    f'{COMMAND_AUTHORITY}: /{self.world.robot_names[i]}/effort_command carried '
+                    f'step {msg.step} while the sim is at step {k}'
+                )
+            elif msg.step == k and msg.step not in self._by_step[i]:
                 self._by_step[i][msg.step] = msg
         else:
             self._latest[i] = (time.monotonic(), msg)
             self._fresh[i] = True
 
-    def _on_estop(self, reason: str) -> None:
-        """Zero torque for every robot from this control period on; status at once."""
+    def safe_stop(self, reason: str) -> None:
+        """Every robot at zero torque from this control period on, commands ignored, latched
+        (an emergency stop, or a fault); ``/sim/status.stopped`` says why, at once."""
+        if self.stopped:
+            return
+        self.stopped = reason
         for i in range(self.n):
             self.world.torque_off(i)
         self.get_logger().error(
-            f'every robot at zero torque from step {self.world.step_count} on ({reason})'
+            f'every robot at zero torque from step {self.world.step_count} on: {reason}'
         )
         self._status_due = True  # the next period publishes /sim/status
 
+    def _check_command_sources(self) -> None:
+        """Only the controller the graph started may command a robot: a second publisher on a
+        command topic is a fault (docs/safety.md, command authority)."""
+        for i, sub in enumerate(self._subs):
+            n = sub.get_publisher_count()
+            if n > 1:
+                self.safe_stop(
+                    f'{COMMAND_AUTHORITY}: /{self.world.robot_names[i]}/effort_command has {n} '
+                    'publishers (only its controller may command a robot)'
+                )
+
     def _apply(self, i: int, msg: JointEffortCommand) -> None:
-        if self.estop.active:
-            return  # no command applies after an emergency stop: zero torque is held
+        if self.stopped:
+            return  # no command applies after a safe stop: zero torque is held
         result = self.world.set_command(i, list(msg.name), list(msg.effort))
         if result != 'ok':
             self.get_logger().warning(
@@ -194,6 +221,7 @@ class SimNode(Node):
         t_next = time.monotonic()
         while self.context.ok():
             k = self.world.step_count
+            self._check_command_sources()  # 2 µs a topic
             if self.mode == 'lockstep':
                 self._gather_lockstep(k, state)
             else:
@@ -359,7 +387,7 @@ class SimNode(Node):
         msg.grasp_error = s.grasp_error
         msg.grasp_error_max = s.grasp_error_max
         msg.late_periods = self.late_periods
-        msg.estop = self.estop.reason
+        msg.stopped = self.stopped
         wall = now - self._status_wall
         msg.real_time_factor = (s.time - self._status_sim) / wall if wall > 0 else 0.0
         self._status_wall, self._status_sim = now, s.time
