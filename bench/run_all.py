@@ -75,6 +75,15 @@ BENCHMARKS = [
         'link budget for N robots.',
         'the bus cycle well inside the 5 ms lab period; the base link within about 35 kb/s.',
     ),
+    (
+        'Safety times of the hw node, both cores busy',
+        ['bench/bench_safety.py'],
+        'One hw node over the emulators with a busy loop per core beside it: commands stop to '
+        'Goal Torque 0 (watchdog), /estop to torque off, SIGKILL of the node to torque off '
+        '(the guardian); docs/safety.md.',
+        'each within a few control periods of its bound (watchdog 0.1 s; e-stop and guardian '
+        'as soon as the process runs).',
+    ),
 ]
 
 
