@@ -301,3 +301,29 @@ def test_a_second_command_source_stops_every_robot(ros_env, ros_domain_id, rogue
     else:
         assert 'carried step' in why
     assert rc == 0, err
+
+
+def test_mmr_estop_stops_the_sim_and_says_when_nobody_listens(ros_env, ros_domain_id):
+    """``mmr estop`` (no ros2cli here): /estop data: true to the sim; every robot then at zero
+    torque. With no backend in the domain it says so and exits 1."""
+    cmd = Commander(ros_domain_id, 2)
+    proc = start_sim(ros_env, 'command_timeout:=0.5', 'startup_timeout:=20.0')
+    mmr = [sys.executable, '-m', 'mmr_bringup.cli', 'estop', '--domain-id', str(ros_domain_id)]
+    try:
+        assert cmd.wait(lambda: cmd.status is not None and cmd.status.step > 20, 60.0)
+        r = subprocess.run(mmr, env=ros_env, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        assert 'mmr estop: /estop data: true sent to 1 subscriber(s)' in r.stdout
+        assert cmd.wait(lambda: bool(cmd.status.stopped), 30.0)
+        assert cmd.status.stopped == 'emergency stop: /estop (data: true)'
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 0, err
+    r = subprocess.run(
+        [*mmr, '--timeout', '1'], env=ros_env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 1
+    assert 'no backend listens on /estop' in r.stderr and 'nothing stopped' in r.stderr

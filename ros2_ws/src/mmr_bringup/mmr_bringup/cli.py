@@ -7,6 +7,7 @@
                      [--no-record] [--report]
     mmr report DIR_OR_BAG... [--out OUT]
     mmr param dump NODE | mmr param set NODE NAME VALUE   [--domain-id N]
+    mmr estop [--domain-id N]        # the emergency stop without ros2cli (docs/safety.md)
 
 ``mmr run`` resolves the scenario once into ``DIR/params.yaml`` (every node's parameters) and
 ``DIR/world.yaml`` (the sim's world), starts the backend (sim or hw), the coordinator and one
@@ -247,6 +248,35 @@ def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] |
 STOPPED_EXIT_CODE = 4
 #: ... and after an emergency stop (``/estop``, a backend's ``~/estop``; mmr_ros.estop).
 ESTOP_EXIT_CODE = 5
+
+
+def run_estop(args: argparse.Namespace) -> int:
+    """``mmr estop``: 0 sent to every backend listening, 1 none listened within the timeout."""
+    import rclpy
+    from rclpy.node import Node
+
+    from mmr_ros.estop import TOPIC, send
+
+    if args.domain_id is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain_id)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    domain = os.environ.get('ROS_DOMAIN_ID', '0')
+    rclpy.init(args=None)
+    node = Node(f'mmr_estop_{os.getpid()}')
+    try:
+        n = send(node, args.timeout)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if not n:
+        print(
+            f'mmr estop: no backend listens on {TOPIC} in ROS_DOMAIN_ID={domain} within '
+            f'{args.timeout:g} s: nothing stopped',
+            file=sys.stderr,
+        )
+        return 1
+    print(f'mmr estop: {TOPIC} data: true sent to {n} subscriber(s) in ROS_DOMAIN_ID={domain}')
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -660,6 +690,14 @@ def main(argv: list[str] | None = None) -> int:
     p_param = sub.add_parser('param', help="a running node's parameters (dump, set)")
     add_param_arguments(p_param)
     p_param.set_defaults(func=run_param)
+    p_estop = sub.add_parser(
+        'estop', help='emergency stop: /estop data: true to every backend (docs/safety.md)'
+    )
+    p_estop.add_argument('--domain-id', type=domain_id_arg, help='ROS_DOMAIN_ID of the run')
+    p_estop.add_argument(
+        '--timeout', type=float, default=5.0, help='wait this long for a backend [s]'
+    )
+    p_estop.set_defaults(func=run_estop)
     p_report = sub.add_parser('report', help='figures and report.md of recorded runs')
     add_report_arguments(p_report)
     p_report.set_defaults(func=run_report)

@@ -7,7 +7,8 @@ Two ways in, for any operator tool:
   ``ros2 topic pub --once /estop std_msgs/msg/Bool "{data: true}"``. The backends subscribe
   reliable and volatile, which every publisher matches (a transient-local one too);
 * the service ``~/estop`` of each backend node (``std_srvs/Trigger``): ``/sim/estop``,
-  ``/hw/estop``.
+  ``/hw/estop``;
+* without ros2cli: ``mmr estop [--domain-id N]`` (:func:`send`).
 
 It latches: ``data: false`` does not release it; the backend node must be restarted. The backend
 puts every robot in its safe state from the next control period on (sim: zero torque for every
@@ -25,7 +26,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-__all__ = ['ESTOP_FAULT', 'QOS', 'TOPIC', 'EmergencyStop']
+__all__ = ['ESTOP_FAULT', 'QOS', 'TOPIC', 'EmergencyStop', 'send']
 
 TOPIC = '/estop'
 #: The fault text a backend reports for it (the hw diagnostics: ``team stop: operator: ...``).
@@ -72,3 +73,23 @@ class EmergencyStop:
         self.trigger(f'{self._node.get_fully_qualified_name()}/estop service')
         res.success, res.message = True, f'emergency stop active: {self.reason}'
         return res
+
+
+def send(node: Node, timeout: float) -> int:
+    """Publish ``/estop`` ``data: true`` from ``node`` once a backend listens (waiting up to
+    ``timeout`` [s]), three times over 0.3 s (reliable); returns how many subscriptions matched
+    (0: nobody listened, nothing sent)."""
+    import time
+
+    import rclpy
+
+    pub = node.create_publisher(Bool, TOPIC, QOS)
+    end = time.monotonic() + timeout
+    while pub.get_subscription_count() == 0 and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    n = pub.get_subscription_count()
+    if n:
+        for _ in range(3):
+            pub.publish(Bool(data=True))
+            rclpy.spin_once(node, timeout_sec=0.1)
+    return n
