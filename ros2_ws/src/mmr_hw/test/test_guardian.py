@@ -40,11 +40,21 @@ def test_torque_off_on_every_servo_once_the_process_is_gone(capsys):
         assert main(argv) == 0
         assert time.monotonic() - t0 >= 0.25  # it waited for the process
         child.wait()
-        for b in buses:
-            for s in b.servos.values():
-                assert s.table[mx64.TORQUE_ENABLE[0]] == 0
-                assert s.table[mx64.TORQUE_CONTROL_MODE_ENABLE[0]] == 0
-                assert s.word(mx64.GOAL_TORQUE[0]) == 0
+
+        def off() -> bool:
+            return all(
+                s.table[mx64.TORQUE_ENABLE[0]] == 0
+                and s.table[mx64.TORQUE_CONTROL_MODE_ENABLE[0]] == 0
+                and s.word(mx64.GOAL_TORQUE[0]) == 0
+                for b in buses
+                for s in b.servos.values()
+            )
+
+        # The emulators apply the bytes in their own threads, after main() has written them.
+        end = time.monotonic() + 10.0
+        while not off() and time.monotonic() < end:
+            time.sleep(0.005)
+        assert off()
         assert 'torque off broadcast on 2 of 2 Dynamixel buses' in capsys.readouterr().err
     finally:
         for d in devs:
