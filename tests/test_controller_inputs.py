@@ -33,6 +33,15 @@ def _wait_ready(feeder, proc, timeout=60.0):
     assert feeder.ready(), 'the controller did not subscribe in time'
 
 
+def _timer_controller(tmp_path, ros_env, ros_domain_id):
+    """A computed-torque controller process with trigger timer, and its feeder."""
+    sc, path = params_file(tmp_path, law='computed_torque')
+    data = yaml.safe_load(path.read_text())
+    data['/mmr1/controller']['ros__parameters']['trigger'] = 'timer'
+    path.write_text(yaml.safe_dump(data))
+    return sc, start_controller(path, ros_env), Feeder(ros_domain_id, sc)
+
+
 def test_bad_inputs_are_held_over_counted_and_stop_the_controller_when_they_persist(
     tmp_path, ros_env, ros_domain_id
 ):
@@ -92,12 +101,7 @@ def test_bad_inputs_are_held_over_counted_and_stop_the_controller_when_they_pers
 
 
 def test_timer_mode_refuses_an_input_stamped_ahead_and_goes_on(tmp_path, ros_env, ros_domain_id):
-    sc, path = params_file(tmp_path, law='computed_torque')
-    data = yaml.safe_load(path.read_text())
-    data['/mmr1/controller']['ros__parameters']['trigger'] = 'timer'
-    path.write_text(yaml.safe_dump(data))
-    proc = start_controller(path, ros_env)
-    feeder = Feeder(ros_domain_id, sc)
+    sc, proc, feeder = _timer_controller(tmp_path, ros_env, ros_domain_id)
     period_ns = int(round(sc.control_period * 1e9))
     try:
         _wait_ready(feeder, proc)
@@ -142,12 +146,7 @@ def test_timer_mode_stops_commanding_when_an_input_falls_silent(tmp_path, ros_en
     stops (exit 3) naming the silent input."""
     from mmr_control.controller_node import INPUT_FAULT_TIMEOUT, INPUT_TIMEOUT
 
-    sc, path = params_file(tmp_path, law='computed_torque')
-    data = yaml.safe_load(path.read_text())
-    data['/mmr1/controller']['ros__parameters']['trigger'] = 'timer'
-    path.write_text(yaml.safe_dump(data))
-    proc = start_controller(path, ros_env)
-    feeder = Feeder(ros_domain_id, sc)
+    sc, proc, feeder = _timer_controller(tmp_path, ros_env, ros_domain_id)
     period_ns = int(round(sc.control_period * 1e9))
     try:
         _wait_ready(feeder, proc)

@@ -28,14 +28,26 @@ from mmr_ros import qos
 pytestmark = pytest.mark.system
 
 
-def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_domain_id):
-    out = tmp_path / 'run'
-    run = start(['run', 'ch4_sim', '--duration', '30', '--no-record', '--out', str(out)], ros_env)
+def _operator(domain_id: int):
+    """An operator's node in the run's domain, with its own context and executor."""
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    rclpy.init(context=ctx, domain_id=domain_id)
     node = Node('operator', context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
+    return ctx, node, executor
+
+
+def _close(ctx, node, executor) -> None:
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+
+
+def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_domain_id):
+    out = tmp_path / 'run'
+    run = start(['run', 'ch4_sim', '--duration', '30', '--no-record', '--out', str(out)], ros_env)
+    ctx, node, executor = _operator(ros_domain_id)
     try:
         client = node.create_client(Trigger, '/coordinator/stop')
         answer = None
@@ -52,9 +64,7 @@ def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_
         result = run.wait()
     finally:
         run.kill()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+        _close(ctx, node, executor)
     assert result.returncode == STOPPED_EXIT_CODE, result.output
     assert 'mmr run: stopped by /coordinator/stop at t = ' in result.stderr
     m = result.metrics
@@ -70,11 +80,7 @@ def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_
 def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, ros_domain_id, how):
     out = tmp_path / 'run'
     run = start(['run', 'ch4_sim', '--duration', '30', '--no-record', '--out', str(out)], ros_env)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=ros_domain_id)
-    node = Node('operator', context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
+    ctx, node, executor = _operator(ros_domain_id)
     seen = {'phase': '', 'estop_ns': None, 'efforts': []}
 
     def on_coord(m):
@@ -119,9 +125,7 @@ def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, 
         result = run.wait()
     finally:
         run.kill()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+        _close(ctx, node, executor)
     assert result.returncode == ESTOP_EXIT_CODE, result.output
     what = '/estop (data: true)' if how == 'topic' else '/sim/estop service'
     assert f'mmr run: emergency stop: {what}; every node stopped' in result.stderr

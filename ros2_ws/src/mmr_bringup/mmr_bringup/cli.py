@@ -430,7 +430,7 @@ def run(args: argparse.Namespace) -> int:
                 result_code = STOPPED_EXIT_CODE
                 break
             sim = monitor.sim_status
-            why = getattr(sim, 'stopped', '') if sim is not None else ''
+            why = sim.stopped if sim is not None else ''
             if why.startswith(ESTOP_FAULT):
                 stopped, result_code = why, ESTOP_EXIT_CODE
                 break

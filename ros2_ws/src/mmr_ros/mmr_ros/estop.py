@@ -19,8 +19,10 @@ robot; hw: the team safe stop, wheels disabled then every servo torque off) and 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
+import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool
@@ -79,10 +81,6 @@ def send(node: Node, timeout: float) -> int:
     """Publish ``/estop`` ``data: true`` from ``node`` once a backend listens (waiting up to
     ``timeout`` [s]), three times over 0.3 s (reliable); returns how many subscriptions matched
     (0: nobody listened, nothing sent)."""
-    import time
-
-    import rclpy
-
     pub = node.create_publisher(Bool, TOPIC, QOS)
     end = time.monotonic() + timeout
     while pub.get_subscription_count() == 0 and time.monotonic() < end:
