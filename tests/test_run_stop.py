@@ -7,12 +7,17 @@
 * the emergency stop (``/estop`` topic, ``/sim/estop`` service; mmr_ros.estop): every robot at
   zero torque from the control period it arrived in (no joint state after it carries a torque),
   the run ends with ESTOP_EXIT_CODE (5) naming it.
+* the divergence guard: the object beyond the scenario's bound sends the same stop, and the run
+  fails (1) naming the bound.
 """
 
+import re
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
 from graph_run import start
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -27,6 +32,8 @@ from mmr_msgs.msg import CoordinatorStatus, SimStatus
 from mmr_ros import qos
 
 pytestmark = pytest.mark.system
+
+SCENARIOS = Path(__file__).resolve().parents[1] / 'ros2_ws/src/mmr_bringup/scenarios'
 
 
 def _operator(domain_id: int):
@@ -177,3 +184,48 @@ def test_emergency_stop_zeroes_every_torque_and_ends_the_run(tmp_path, ros_env, 
     _zero_torque_after_the_stop(seen)
     log = (out / 'logs' / 'sim.log').read_text()
     assert 'EMERGENCY STOP' in log and 'every robot at zero torque from step' in log
+
+
+def test_a_diverging_object_stops_every_robot_and_fails_the_run(tmp_path, ros_env):
+    # The divergence guard (mmr_control.divergence): ch4_sim with a position bound far below
+    # what the law keeps (about 1.3 mm in the first 2 s, docs/control.md), so it trips at the
+    # start as a diverging law would later. The coordinator sends the emergency stop: every
+    # robot at zero torque, and the run fails (exit 1, not the operator's 5) naming the bound.
+    from rosbags.highlevel import AnyReader
+
+    d = yaml.safe_load((SCENARIOS / 'ch4_sim.yaml').read_text())
+    d['divergence'] = {'position': 2e-4, 'orientation': 0.5, 'periods': 3}
+    scenario = tmp_path / 'ch4_sim_tight.yaml'
+    scenario.write_text(yaml.safe_dump(d))
+    out = tmp_path / 'run'
+    result = start(['run', str(scenario), '--duration', '30', '--out', str(out)], ros_env).wait()
+    assert result.returncode == 1, result.output
+    assert 'mmr run: coordinator: the object diverged: position error ' in result.stderr
+    assert '(bound 0.0002 m)' in result.stderr and 'for 3 periods in a row' in result.stderr
+    assert result.metrics['complete'] is False
+    assert 'the object diverged' in result.metrics['failure']
+    # The bound went to the coordinator as its parameters (what ran).
+    params = yaml.safe_load((out / 'params.yaml').read_text())
+    coordinator = params['/coordinator']['ros__parameters']
+    assert coordinator['divergence.position'] == 2e-4 and coordinator['divergence.periods'] == 3
+    # The coordinator sent the emergency stop and the sim honoured it ...
+    log = (out / 'logs' / 'coordinator.log').read_text()
+    assert 'the object diverged' in log and 'emergency stop' in log
+    sim_log = (out / 'logs' / 'sim.log').read_text()
+    found = re.search(r'every robot at zero torque from step (\d+) on: emergency stop', sim_log)
+    assert found, sim_log
+    # ... every applied torque is zero from that step on (the bag's joint states, both robots:
+    # the state stamped k+1 carries the torque applied from step k).
+    stop_ns = (int(found.group(1)) + 1) * round(d['control_period'] * 1e9)
+    with AnyReader([out / 'bag']) as reader:
+        for robot in ('mmr1', 'mmr2'):
+            conns = [c for c in reader.connections if c.topic == f'/{robot}/joint_states']
+            efforts = [
+                (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, list(m.effort))
+                for m in (reader.deserialize(r, c.msgtype) for c, _, r in reader.messages(conns))
+            ]
+            before = [e for ns, e in efforts if ns < stop_ns - 10**7]
+            after = [e for ns, e in efforts if ns >= stop_ns]
+            assert any(max(map(abs, e)) > 1.0 for e in before), robot  # the arms worked
+            assert after, f'{robot}: no joint state after the stop'
+            assert all(max(map(abs, e)) == 0.0 for e in after), robot

@@ -254,6 +254,11 @@ ESTOP_EXIT_CODE = 5
 #: ... and when every node ran to the end but the run was unhealthy (rejected commands or
 #: inputs, no metrics: :func:`mmr_bringup.metrics.run_health`); a fault during the run is 1.
 UNHEALTHY_EXIT_CODE = 6
+#: After a coordinator error, how long the run waits for the backend to report its robots in
+#: their safe state before it stops the graph anyway [s, wall].
+SAFE_STATE_WAIT_S = 2.0
+#: ... and how long it records once they are [s, wall].
+SAFE_STATE_RECORD_S = 0.3
 
 
 def exit_code_after_metrics(result: int, failure: str | None, metrics: dict) -> int:
@@ -423,6 +428,7 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     start_future = None
     run_start_status = None  # /sim/status when the trajectory started
+    safe_state_by = None  # after a coordinator error: wait for the backend's stop until then
     try:
         graph = _Graph(specs, params_file, env, out / 'logs')
         while not interrupted:
@@ -444,7 +450,19 @@ def run(args: argparse.Namespace) -> int:
                 break
             if monitor.coordinator_errors and monitor.phase == 'error':
                 failure = f'{head}: ' + '; '.join(monitor.coordinator_errors)
-                break
+                # The coordinator's divergence guard sends the emergency stop with its error:
+                # the graph is stopped SAFE_STATE_RECORD_S after the backend reports its robots
+                # in their safe state (so that the bag holds it), or after SAFE_STATE_WAIT_S,
+                # so that the teardown does not race the stop.
+                now = time.monotonic()
+                if safe_state_by is None:
+                    safe_state_by = now + SAFE_STATE_WAIT_S
+                sim = monitor.sim_status
+                if (sim is not None and sim.stopped) or monitor.backend_error is not None:
+                    safe_state_by = min(safe_state_by, now + SAFE_STATE_RECORD_S)
+                if now > safe_state_by:
+                    break
+                continue
             if monitor.phase == 'finished':
                 break
             if monitor.phase == 'stopped':

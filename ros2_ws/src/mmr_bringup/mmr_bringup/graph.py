@@ -331,6 +331,7 @@ def node_specs(
         ],
         'internal_force.enabled': bool(scenario.internal_force.get('enabled', True)),
         'wrench_source': scenario.wrench_source,
+        **{f'divergence.{k}': v for k, v in scenario.divergence.items()},
         'trigger': trigger,
         'auto_start': auto_start,
         'shutdown_when_finished': shutdown_when_finished,

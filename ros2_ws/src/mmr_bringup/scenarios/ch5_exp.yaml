@@ -14,3 +14,6 @@ robots:
 trajectory: {type: sinusoid_y, start: [0.0, -0.1, 0.42, 0.0], goal: [3.0, -0.1, 0.47, 0.0], duration: 30.0, amplitude: 0.2, periods: 1}
 internal_force: {lambda_d: [1.0, 0.0, 0.0]}
 workspace: {x: [-1.0, 4.0], y: [-1.5, 1.5], z: [0.3, 0.6]}
+# The divergence guard (docs/safety.md): the object 0.15 m or 0.5 rad from its desired pose for
+# 3 periods ends the run with the emergency stop (the Mob_ETS team is about a third the size).
+divergence: {position: 0.15, orientation: 0.5}

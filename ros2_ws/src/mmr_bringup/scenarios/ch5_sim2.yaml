@@ -18,6 +18,9 @@ robots:
 trajectory: {type: sinusoid_y, start: [2.0, 0.5, 1.0, 0.0], goal: [5.0, 0.7, 1.0, 0.0], duration: 20.0, amplitude: 0.25, periods: 1}
 internal_force: {lambda_d: [5.0, 0.0, 0.0]}
 workspace: {x: [0.0, 7.0], y: [-1.5, 2.5], z: [0.5, 1.5]}
+# The divergence guard (docs/safety.md): the object 0.3 m or 0.5 rad from its desired pose for
+# 3 periods ends the run with the emergency stop. The laws that hold keep it below 0.15 m.
+divergence: {position: 0.3, orientation: 0.5}
 world:
   truth:
     # 30 % model mismatch: the simulated links and object are heavier than the controllers

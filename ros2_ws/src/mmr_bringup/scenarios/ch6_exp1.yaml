@@ -16,3 +16,6 @@ robots:
   - {name: mmr2, grasp: [0.15, 0.0, 0.0, 0.0, 0.0, 3.141592653589793]}
 trajectory: {type: point_to_point, start: [0.1, -0.1, 0.42, 0.0], goal: [3.0, 5.0, 0.47, 0.0], duration: 40.0}
 workspace: {x: [-1.0, 4.0], y: [-1.0, 6.0], z: [0.3, 0.6]}
+# The divergence guard (docs/safety.md): the object 0.15 m or 0.5 rad from its desired pose for
+# 3 periods ends the run with the emergency stop (the Mob_ETS team is about a third the size).
+divergence: {position: 0.15, orientation: 0.5}

@@ -13,3 +13,6 @@ robots:
   - {name: mmr2, grasp: [0.0, 0.2, 0.0, 0.0, 0.0, -1.5707963267948966]}
 trajectory: {type: point_to_point, start: [0.1, -0.1, 0.42, 0.0], goal: [4.0, 0.0, 0.48, 0.0], duration: 40.0}
 workspace: {x: [-1.0, 5.0], y: [-1.5, 1.5], z: [0.3, 0.6]}
+# The divergence guard (docs/safety.md): the object 0.15 m or 0.5 rad from its desired pose for
+# 3 periods ends the run with the emergency stop (the Mob_ETS team is about a third the size).
+divergence: {position: 0.15, orientation: 0.5}

@@ -20,6 +20,9 @@ robots:
 trajectory: {type: velocity_ch7, start: [2.0, 0.5, 1.0, 0.0], duration: 12.0, scale: 0.1, yaw_scale: 0.1, ramp: 2.0}
 internal_force: {lambda_d: [5.0, 0.0, 0.0]}
 workspace: {x: [0.0, 5.0], y: [-1.0, 12.0], z: [0.5, 1.5]}
+# The divergence guard (docs/safety.md): the object 0.3 m or 0.5 rad from its desired pose for
+# 3 periods ends the run with the emergency stop. The laws that hold keep it below 0.15 m.
+divergence: {position: 0.3, orientation: 0.5}
 world:
   truth:
     # 30 % model mismatch, as ch7_sim.

@@ -344,3 +344,25 @@ def test_live_adds_the_live_view_after_the_state_publisher(tmp_path):
     ]
     with pytest.raises(ValueError, match='live view port 70000'):
         node_specs(sc, live=70000)
+
+
+def test_the_scenario_divergence_bounds_are_the_coordinator_parameters(tmp_path):
+    sc = Scenario.load(scenario_path('ch4_sim'))
+    assert sc.divergence  # every shipped transport scenario states its bounds
+    (coordinator,) = [
+        s for s in node_specs(sc, world_file=tmp_path / 'w.yaml') if s.executable == 'coordinator'
+    ]
+    for key, value in sc.divergence.items():
+        assert coordinator.parameters[f'divergence.{key}'] == value
+    # A scenario without the section leaves the coordinator's defaults (nothing passed).
+    d = sc.to_dict()
+    d.pop('divergence')
+    (coordinator,) = [
+        s
+        for s in node_specs(Scenario.from_dict(d), world_file=tmp_path / 'w.yaml')
+        if s.executable == 'coordinator'
+    ]
+    assert not [k for k in coordinator.parameters if k.startswith('divergence.')]
+    declared = node_spec('coordinator')
+    assert declared['divergence.position'].default == 0.5
+    assert declared['divergence.orientation'].default == 0.5

@@ -16,7 +16,8 @@ Phases on ``/coordinator/status``: ``waiting`` (for the robots) → ``running`` 
 (the scenario's duration has elapsed; the final pose is held) or ``stopped`` (the ``~/stop``
 service: the desired pose freezes where it is). ``~/start`` starts a run that was started with
 ``auto_start: false``. Triggering as the controller's (``lockstep`` on matching stamps, or a
-``timer``).
+``timer``). The divergence guard (mmr_control.divergence, ``divergence.*``): the object
+beyond its bounds from the desired pose → phase ``error`` and the emergency stop (/estop).
 """
 
 from __future__ import annotations
@@ -26,8 +27,10 @@ import pinocchio as pin
 import rclpy
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
+from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from mmr_control.divergence import DivergenceGuard, pose_errors
 from mmr_control.grasp import Grasp
 from mmr_control.inbox import PeriodInbox
 from mmr_control.laws import make_object_policy
@@ -35,7 +38,7 @@ from mmr_control.node_config import VALIDATORS, gain_specs, gains_of, node_spec
 from mmr_control.object_control import internal_force_reference, nominal_object_params
 from mmr_control.trajectory import trajectory_from_config
 from mmr_msgs.msg import ContactReference, CoordinatorStatus, ObjectReference, ObjectState
-from mmr_ros import qos
+from mmr_ros import estop, qos
 from mmr_ros.conversions import (
     array_to_accel,
     array_to_twist,
@@ -97,6 +100,9 @@ class CoordinatorNode(Node):
             )
         except (ValueError, TypeError) as e:
             raise ValueError(f'parameters trajectory.*: {e}') from None
+        self.guard = DivergenceGuard(
+            p['divergence.position'], p['divergence.orientation'], p['divergence.periods']
+        )
         wrench_source = p['wrench_source']
         status_period = p['status_period']
         tunable = {
@@ -122,6 +128,9 @@ class CoordinatorNode(Node):
         self._pub_status = self.create_publisher(
             CoordinatorStatus, '/coordinator/status', qos.STATUS
         )
+        # The divergence guard's way to the robots' safe state: the emergency stop every
+        # backend honours (mmr_ros.estop).
+        self._pub_estop = self.create_publisher(Bool, estop.TOPIC, estop.QOS)
         # The messages of a period, built once and refilled every period (building a
         # ContactReference costs 125 µs here; publish serialises at once, so reuse is safe).
         self._msg_obj = ObjectReference()
@@ -243,6 +252,8 @@ class CoordinatorNode(Node):
         self._last_elapsed = t
         desired = self.trajectory.sample(t)
         M = pose_to_se3(state.pose)
+        if self.phase in ('running', 'finished', 'stopped'):
+            self._guard(t, desired, M)
         V_o = twist_to_array(state.twist)
         Fc = np.array([wrench_to_array(w.wrench) for w in wrenches])
         refs = self.core.step(desired, M.translation, M.rotation, V_o, Fc, self.period)
@@ -266,6 +277,19 @@ class CoordinatorNode(Node):
             array_to_wrench(refs.wrench_required[i], m.wrench_required)
             self._pub_ref[r].publish(m)
         return True
+
+    def _guard(self, t: float, desired, M: pin.SE3) -> None:
+        """The divergence guard (mmr_control.divergence): once tripped, phase ``error``, the
+        emergency stop sent, and the status said at once."""
+        e_p, e_R = pose_errors(desired.position, desired.rotation, M.translation, M.rotation)
+        reason = self.guard.check(t, e_p, e_R)
+        if reason is None:
+            return
+        self.phase = 'error'
+        self.errors.append(reason)
+        self.get_logger().error(f'{reason}: emergency stop')
+        self._publish_status()  # before the stop, so that mmr run names the divergence
+        self._pub_estop.publish(Bool(data=True))
 
     def _publish_status(self) -> None:
         m = CoordinatorStatus()

@@ -99,6 +99,28 @@ coordinator:
     description: "contact wrenches from /<robot>/ee_wrench (measured) or /<robot>/ee_wrench_estimate (observer)"
     validation:
       one_of<>: [[measured, observer]]
+  divergence.position:
+    type: double
+    default_value: 0.5
+    description: "divergence guard: the object's position error beyond this for divergence.periods periods in a row (or a non-finite pose) triggers the emergency stop and fails the run (docs/safety.md)"
+    unit: m
+    validation:
+      gt<>: [0.0]
+      finite<>: []
+  divergence.orientation:
+    type: double
+    default_value: 0.5
+    description: "divergence guard: the same for the object's orientation error (the angle between desired and measured frames)"
+    unit: rad
+    validation:
+      gt<>: [0.0]
+      finite<>: []
+  divergence.periods:
+    type: int
+    default_value: 3
+    description: "divergence guard: control periods in a row beyond a bound before it trips"
+    validation:
+      bounds<>: [1, 1000000]
   trigger:
     type: string
     default_value: lockstep

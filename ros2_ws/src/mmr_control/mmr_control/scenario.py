@@ -58,6 +58,7 @@ _TOP_KEYS = {
     'domain_id',
     'wrench_source',
     'observer',
+    'divergence',
 }
 #: Contact-wrench sources of the coordinator (``wrench_source``; docs/observer.md).
 WRENCH_SOURCES: tuple[str, ...] = ('measured', 'observer')
@@ -121,6 +122,9 @@ class Scenario:
     wrench_source: str = 'measured'
     #: The force observer every controller runs: ``bandwidth`` K_I [1/s], ``model``.
     observer: Mapping[str, Any] = field(default_factory=lambda: dict(_OBSERVER_DEFAULTS))
+    #: The divergence guard's bounds the scenario states (``position`` [m], ``orientation``
+    #: [rad], ``periods``); what it leaves out is the coordinator's default (docs/safety.md).
+    divergence: Mapping[str, Any] = field(default_factory=dict)
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -239,6 +243,7 @@ class Scenario:
         if source_ not in WRENCH_SOURCES:
             raise fail(f'wrench_source: {source_!r} is not one of {list(WRENCH_SOURCES)}')
         observer = _observer(data.get('observer') or {}, fail)
+        divergence = _divergence(data.get('divergence'), fail)
         return cls(
             name=str(data['name']),
             description=str(data.get('description', '')),
@@ -257,6 +262,7 @@ class Scenario:
             source=source,
             wrench_source=source_,
             observer=observer,
+            divergence=divergence,
         )
 
     # -- derived ----------------------------------------------------------------------------------
@@ -299,7 +305,7 @@ class Scenario:
             'world': copy.deepcopy(dict(self.world)),
             'wrench_source': self.wrench_source,
             'observer': dict(self.observer),
-        }
+        } | ({'divergence': dict(self.divergence)} if self.divergence else {})
 
 
 # -- helpers -------------------------------------------------------------------------------------
@@ -438,6 +444,26 @@ def _observer(spec: Any, fail) -> dict[str, Any]:
     out['bandwidth'] = _positive(out['bandwidth'], 'observer.bandwidth', fail)
     if out['model'] not in OBSERVER_MODELS:
         raise fail(f"observer.model: {out['model']!r} is not one of {list(OBSERVER_MODELS)}")
+    return out
+
+
+def _divergence(spec: Any, fail) -> dict[str, Any]:
+    """The ``divergence`` section: ``{position: [m] > 0, orientation: [rad] > 0, periods: int
+    >= 1}``, each optional (mmr_control.divergence)."""
+    section = _mapping(spec, 'divergence', fail)
+    allowed = ('position', 'orientation', 'periods')
+    unknown = sorted(set(section) - set(allowed), key=str)
+    if unknown:
+        raise fail(f'divergence: unknown key(s) {unknown}; allowed: {list(allowed)}')
+    out: dict[str, Any] = {}
+    for key in ('position', 'orientation'):
+        if key in section:
+            out[key] = _positive(section[key], f'divergence.{key}', fail)
+    if 'periods' in section:
+        n = section['periods']
+        if not (_is_int(n) and 1 <= n <= 10**6):
+            raise fail(f'divergence.periods: expected an integer 1..1000000, got {n!r}')
+        out['periods'] = int(n)
     return out
 
 

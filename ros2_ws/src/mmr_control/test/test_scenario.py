@@ -145,12 +145,25 @@ def _bad(**changes):
         (_bad(name='../../etc/x'), {}, r"name: '../../etc/x' names the run folder"),
         (_bad(name='.hidden'), {}, 'not starting with'),
         (_bad(name='a b'), {}, 'letters, digits'),
+        (_bad(divergence={'position': 0}), {}, 'divergence.position: must be a positive number'),
+        (_bad(divergence={'orientation': '1'}), {}, 'divergence.orientation: expected a number'),
+        (_bad(divergence={'periods': 2.5}), {}, 'divergence.periods: expected an integer'),
+        (_bad(divergence={'periods': True}), {}, 'divergence.periods: expected an integer'),
+        (_bad(divergence={'pos': 1.0}), {}, r"divergence: unknown key\(s\) \['pos'\]"),
+        (_bad(divergence=[0.3]), {}, 'divergence: expected a mapping'),
     ],
 )
 def test_bad_scenarios_are_one_clear_error(data, kwargs, match):
     with pytest.raises(ScenarioError, match=match) as info:
         Scenario.from_dict(data, source='bad.yaml', **kwargs)
     assert str(info.value).startswith('bad.yaml: ')
+
+
+def test_divergence_bounds_are_optional_and_round_trip():
+    assert Scenario.from_dict(_bad(divergence=None)).divergence == {}
+    s = Scenario.from_dict(_bad(divergence={'position': 0.2, 'periods': 5}))
+    assert s.divergence == {'position': 0.2, 'periods': 5}
+    assert Scenario.from_dict(s.to_dict()).divergence == s.divergence
 
 
 def test_missing_file_is_named(tmp_path):
