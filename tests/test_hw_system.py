@@ -8,17 +8,19 @@ configuration that grasps the object at the trajectory start (so robot 1's forwa
 must put the object there). The emulated arms carry no object: tracking is not the point.
 """
 
+import contextlib
 import json
 import math
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
-from graph_run import mmr_run, timeout_mark
+from graph_run import mmr_run, start, timeout_mark
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -107,7 +109,10 @@ def _check_odom_frames(bag, robots: list[str]) -> None:
         assert parents.get(f'{r}/base_link') == f'{r}/odom', parents
 
 
-def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
+@contextlib.contextmanager
+def _rig(tmp_path):
+    """The emulated hardware of ch4_exp on pseudo-terminals and its hw config file:
+    yields ``(scenario, hw_yaml, radio, buses)``; the devices are closed on the way out."""
     scenario = Scenario.load(SCENARIO)
     assert list(scenario.robot_names) == ['mmr1', 'mmr2']
     arms = _start_arms(scenario)
@@ -116,23 +121,47 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
     buses = {rn: MX64Bus(IDS, q0=[math.pi + q for q in arms[rn]]) for rn in ADDRS}
     base_dev = PtyDevice(radio).start()
     dxl_devs = {rn: PtyDevice(bus).start() for rn, bus in buses.items()}
-    cfg = {
-        'base_port': base_dev.port,  # both boards behind one host radio
-        'xbee_api_mode': 2,
-        'base_rate': BASE_RATE,
-        'diagnostics_rate': 2.0,
-        'servo_ids': IDS,
-        # The emulators are threads of this (busy, shared-core) process: tolerate 200 ms of a
-        # silent bus (40 cycles) before the latched fault, instead of 5 cycles on the lab.
-        'max_comm_errors': 40,
-        'robots': {
-            'mmr1': {'dynamixel_port': dxl_devs['mmr1'].port, 'base_address': '0x0013A20040000001'},
-            # An unquoted hex address reads as a YAML int: accepted too.
-            'mmr2': {'dynamixel_port': dxl_devs['mmr2'].port, 'base_address': ADDRS['mmr2']},
-        },
-    }
-    hw_yaml = tmp_path / 'hw.yaml'
-    hw_yaml.write_text(yaml.safe_dump(cfg))
+    try:
+        cfg = {
+            'base_port': base_dev.port,  # both boards behind one host radio
+            'xbee_api_mode': 2,
+            'base_rate': BASE_RATE,
+            'diagnostics_rate': 2.0,
+            'servo_ids': IDS,
+            # The emulators are threads of this (busy, shared-core) process: tolerate 200 ms of
+            # a silent bus (40 cycles) before the latched fault, instead of 5 cycles on the lab.
+            'max_comm_errors': 40,
+            'robots': {
+                'mmr1': {
+                    'dynamixel_port': dxl_devs['mmr1'].port,
+                    'base_address': '0x0013A20040000001',
+                },
+                # An unquoted hex address reads as a YAML int: accepted too.
+                'mmr2': {'dynamixel_port': dxl_devs['mmr2'].port, 'base_address': ADDRS['mmr2']},
+            },
+        }
+        hw_yaml = tmp_path / 'hw.yaml'
+        hw_yaml.write_text(yaml.safe_dump(cfg))
+        # The emulated arms carry no object, so /object/state (robot 1's forward kinematics)
+        # leaves the trajectory within 0.4 s (0.42 m, measured): the divergence guard is opened
+        # for this rig (4 rad: no rotation angle exceeds pi). The emulators are no physics twin.
+        opened = yaml.safe_load(Path(SCENARIO).read_text())
+        opened['divergence'] = {'position': 1000.0, 'orientation': 4.0}
+        scenario_yaml = tmp_path / 'ch4_exp.yaml'
+        scenario_yaml.write_text(yaml.safe_dump(opened))
+        yield scenario, hw_yaml, radio, buses, scenario_yaml
+    finally:
+        base_dev.close()
+        for d in dxl_devs.values():
+            d.close()
+
+
+def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
+    with _rig(tmp_path) as rig:
+        _run_ch4_exp(tmp_path, ros_env, ros_domain_id, *rig)
+
+
+def _run_ch4_exp(tmp_path, ros_env, ros_domain_id, scenario, hw_yaml, radio, buses, path):
     out = tmp_path / 'run'
 
     ctx = rclpy.Context()
@@ -146,7 +175,7 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
         t0 = time.monotonic()
         # Stopped with Ctrl-C if it stalls (graph_run): mmr run then stops its whole graph.
         proc = mmr_run(
-            ['run', 'ch4_exp', '--backend', 'hw']
+            ['run', str(path), '--backend', 'hw']
             + ['--hw-config', str(hw_yaml), '--duration', str(DURATION)]
             + ['--out', str(out)],
             ros_env,
@@ -157,9 +186,6 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
         spinner.join(timeout=5)
         probe.destroy_node()
         rclpy.shutdown(context=ctx)
-        base_dev.close()
-        for d in dxl_devs.values():
-            d.close()
     logs = '\n'.join(f'--- {p.name}\n{p.read_text()[-3000:]}' for p in (out / 'logs').glob('*'))
     assert proc.returncode == 0, f'{proc.stdout}\n{proc.stderr}\n{logs}'
     metrics = json.loads((out / 'metrics.json').read_text())
@@ -227,3 +253,68 @@ def test_mmr_run_ch4_exp_on_the_hw_backend(tmp_path, ros_env, ros_domain_id):
         f'{metrics["deadline_misses_controllers"]}; goal-torque writes '
         f'{ {rn: _goal_torque_writes(b) for rn, b in buses.items()} }'
     )
+
+
+def test_an_emergency_stop_ends_a_hw_run_with_every_servo_off(tmp_path, ros_env, ros_domain_id):
+    """``mmr run --backend hw`` end to end: an operator's /estop while the trajectory runs.
+    Every servo loses its torque and both platforms are disabled (the hw node's team safe
+    stop), and the run ends with ESTOP_EXIT_CODE naming it (docs/safety.md)."""
+    from std_msgs.msg import Bool
+
+    from mmr_bringup.cli import ESTOP_EXIT_CODE
+    from mmr_msgs.msg import CoordinatorStatus
+
+    out = tmp_path / 'run'
+    with _rig(tmp_path) as (_, hw_yaml, radio, buses, path):
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=ros_domain_id)
+        node = Node('operator', context=ctx)
+        phase = []
+        node.create_subscription(
+            CoordinatorStatus, '/coordinator/status', lambda m: phase.append(m.phase), STATUS
+        )
+        pub = node.create_publisher(Bool, '/estop', 10)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        run = start(
+            ['run', str(path), '--backend', 'hw', '--hw-config', str(hw_yaml)]
+            + ['--duration', '60', '--no-record', '--out', str(out)],
+            ros_env,
+        )
+
+        def servos_on() -> bool:
+            return any(bus.servos[i].table[24] for bus in buses.values() for i in IDS)
+
+        try:
+            t_end = time.monotonic() + 300
+            while 'running' not in phase and time.monotonic() < t_end:
+                assert run.proc.poll() is None, run.wait().output
+                ex.spin_once(timeout_sec=0.1)
+            assert 'running' in phase, phase
+            t_run = time.monotonic() + 1.0  # 1 s of the trajectory, torque on
+            while time.monotonic() < t_run:
+                ex.spin_once(timeout_sec=0.01)
+            assert servos_on()
+            t0 = time.monotonic()
+            took = None
+            while run.proc.poll() is None and time.monotonic() < t_end:
+                pub.publish(Bool(data=True))
+                ex.spin_once(timeout_sec=0.005)
+                if took is None and not servos_on():
+                    took = time.monotonic() - t0
+            result = run.wait()
+        finally:
+            run.kill()
+            ex.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+        assert took is not None, 'the servos kept their torque'
+        print(f'\nmmr run --backend hw: /estop to every servo torque off {took * 1e3:.0f} ms')
+        for rn, bus in buses.items():
+            for i in IDS:
+                assert bus.servos[i].table[24] == 0 and bus.servos[i].word(71) == 0, (rn, i)
+        for rn, addr in ADDRS.items():
+            assert radio.boards[addr].commands[-1].enable is False, rn
+    assert result.returncode == ESTOP_EXIT_CODE, result.output
+    assert 'emergency stop' in result.stderr and 'every node stopped' in result.stderr
+    assert result.metrics['complete'] is False and 'emergency stop' in result.metrics['failure']
