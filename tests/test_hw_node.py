@@ -416,6 +416,49 @@ def test_emergency_stop_is_the_latched_team_safe_stop(fresh_rig):
     assert fresh_rig['proc'].poll() is None  # still up, reporting
 
 
+def test_a_pulled_arm_cable_stops_the_team_and_torque_goes_off_once_plugged_back(fresh_rig):
+    """The bus cable pulled while the hw node lives: nothing reaches the servos, so nobody can
+    switch them off (they keep their last Goal Torque until their power is cut: a limit of the
+    hardware, docs/safety.md). The node latches the team fault after ``max_comm_errors``
+    silent reads (wheels disabled). Before, it then sent nothing more, and a cable plugged back
+    found the servos still at their torque; now the safe stop is repeated while the fault is
+    latched, so torque goes off as soon as the bus is back."""
+    probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
+    probe.run(0.5, TAU)
+    assert all(bus.servos[i].table[24] == 1 for i in IDS)
+    assert any(bus.servos[i].word(71) & mx64.MAGNITUDE_MAX for i in IDS)  # torque applied
+    bus.pull_cable()
+
+    def reported():
+        return probe.diag and any(
+            st.level == DiagnosticStatus.ERROR and 'DynamixelCommError' in st.message
+            for st in probe.diag[-1].status
+        )
+
+    assert probe.wait_for(reported, 10.0, TAU), [
+        (st.name, st.level, st.message) for st in (probe.diag[-1].status if probe.diag else [])
+    ]
+    board = radio.boards[ADDR]
+    assert board.commands[-1].enable is False  # the platform stopped
+    # Unreachable: the servos still hold their torque (what only a power cut ends).
+    assert all(bus.servos[i].table[24] == 1 for i in IDS)
+    t0 = time.monotonic()
+    bus.plug_cable()
+
+    def torque_off():
+        return all(
+            bus.servos[i].table[24] == 0
+            and bus.servos[i].table[70] == 0
+            and bus.servos[i].word(71) == 0
+            for i in IDS
+        )
+
+    assert probe.wait_for(torque_off, 5.0, TAU), 'plugged back, the servos kept their torque'
+    print(f'cable plugged back to every servo torque off: {(time.monotonic() - t0) * 1e3:.0f} ms')
+    probe.run(0.5, TAU)  # commands keep coming: the fault stays latched, torque stays off
+    assert torque_off() and fresh_rig['proc'].poll() is None
+
+
 def test_servos_lose_torque_when_the_hw_node_is_killed(fresh_rig):
     """SIGKILL of the hw node mid-run: before, every MX-64T kept Torque Enable = 1 and its last
     Goal Torque for as long as it was watched (protocol 1.0 has no bus watchdog). The guardian

@@ -116,13 +116,23 @@ def _zero_torque_after_the_stop(seen: dict) -> None:
     assert all(max(map(abs, e)) == 0.0 for e in after)  # zero torque from then on
 
 
-def test_a_silent_controller_stops_the_whole_team(tmp_path, ros_env, ros_domain_id):
-    # mmr2's controller SIGKILLed at 2 s (--kill, a testing option): its partner must not go on
-    # pushing the object alone. The sim stops every robot after TEAM_STOP_LOCKSTEP_MISSES
-    # steps without mmr2's command, and the run fails naming it.
+@pytest.mark.parametrize(
+    ('option', 'target'),
+    [('--kill', 'mmr2'), ('--freeze', 'mmr2'), ('--freeze', 'coordinator')],
+    ids=['killed-controller', 'frozen-controller', 'frozen-coordinator'],
+)
+def test_a_silent_controller_stops_the_whole_team(tmp_path, ros_env, ros_domain_id, option, target):
+    # A node SIGKILLed (--kill) or SIGSTOPped (--freeze, testing options) at 2 s: mmr2's
+    # controller, whose partner must not go on pushing the object alone, or the coordinator,
+    # without whose references every controller falls silent in lockstep. The sim stops every
+    # robot after TEAM_STOP_LOCKSTEP_MISSES steps without a robot's command, and the run fails
+    # naming it.
     out = tmp_path / 'run'
     args = ['run', 'ch4_sim', '--duration', '30', '--no-record', '--out', str(out)]
-    run = start([*args, '--kill', 'mmr2@2.0', '--command-timeout', '0.05'], ros_env)
+    # The sim's default lockstep wait for a step's commands (0.5 s): the stop comes 4 waits
+    # after the node fell silent (2 s wall), and a busy machine does not make a live partner
+    # miss 4 waits in a row (with 0.05 s it did, once: the stop named mmr1).
+    run = start([*args, option, f'{target}@2.0'], ros_env)
     ctx, node, executor = _operator(ros_domain_id)
     seen = _watch(node)
     try:
@@ -133,13 +143,15 @@ def test_a_silent_controller_stops_the_whole_team(tmp_path, ros_env, ros_domain_
     finally:
         run.kill()
         _close(ctx, node, executor)
-    why = (
-        f'team stop: mmr2 sent no command for {TEAM_STOP_LOCKSTEP_MISSES} control periods in a row'
+    silent = re.escape(target) if target != 'coordinator' else 'mmr[12]'
+    why = re.compile(
+        f'team stop: {silent} sent no command for {TEAM_STOP_LOCKSTEP_MISSES} control periods '
+        'in a row'
     )
     assert result.returncode == 1, result.output
-    assert f'the sim stopped every robot: {why}' in result.stderr, result.output
-    assert seen['stopped'] == why
-    assert result.metrics['complete'] is False and why in result.metrics['failure']
+    assert why.fullmatch(seen['stopped']), seen['stopped']
+    assert f'the sim stopped every robot: {seen["stopped"]}' in result.stderr, result.output
+    assert result.metrics['complete'] is False and why.search(result.metrics['failure'])
     _zero_torque_after_the_stop(seen)
 
 

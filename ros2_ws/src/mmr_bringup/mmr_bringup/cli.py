@@ -23,7 +23,8 @@ the sim, the virtual leader and one follower per robot, supervised on ``/leader/
 options of the transport graph (``--law``, ``--robots``, ``--wrench-source``, ``--backend hw``)
 are refused. Two testing options, not shown by ``--help``: ``--kill NODE@T`` SIGKILLs the node
 ``NODE`` (its label, e.g. ``mmr2/follower``, or its namespace, ``mmr2``) once the run's time
-reaches T [s] (a robot lost mid-run; its exit is then not a failure), and ``--command-timeout
+reaches T [s] (a robot lost mid-run; its exit is then not a failure), ``--freeze NODE@T``
+SIGSTOPs it instead (a node that hangs: it is killed when the run stops), and ``--command-timeout
 S`` sets the sim's lockstep wait for a step's commands [wall s] (short with a killed robot).
 """
 
@@ -132,12 +133,16 @@ class _Graph:
             self.stop()
             raise
 
-    def kill(self, label: str) -> None:
-        """SIGKILL the node ``label`` (``mmr run --kill``: a robot lost mid-run)."""
+    def kill(self, label: str, freeze: bool = False) -> None:
+        """SIGKILL the node ``label`` (``mmr run --kill``: a robot lost mid-run), or SIGSTOP it
+        (``--freeze``: a node that hangs)."""
         for spec, proc, _ in self.procs:
             if spec.label() == label and proc.poll() is None:
-                proc.kill()
-                proc.wait()
+                if freeze:
+                    proc.send_signal(signal.SIGSTOP)
+                else:
+                    proc.kill()
+                    proc.wait()
 
     def exited(self) -> list[tuple[NodeSpec, int, Path]]:
         return [(s, p.returncode, log) for s, p, log in self.procs if p.poll() is not None]
@@ -160,6 +165,7 @@ class _Graph:
                 if p.poll() is None:
                     try:
                         p.send_signal(sig)
+                        p.send_signal(signal.SIGCONT)  # a frozen node (--freeze) handles it too
                     except ProcessLookupError:
                         pass
             deadline = time.monotonic() + grace
@@ -225,8 +231,11 @@ def _formation_refusals(args: argparse.Namespace) -> list[str]:
     return out
 
 
-def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] | None:
-    """``NODE@T`` of ``--kill``: the label of the node to kill and the time [s]; ValueError."""
+def _kill_target(
+    kill: str | None, specs: list[NodeSpec], option: str = '--kill'
+) -> tuple[str, float] | None:
+    """``NODE@T`` of ``--kill`` (or ``--freeze``): the label of the node and the time [s];
+    ValueError."""
     if not kill:
         return None
     name, _, at = kill.partition('@')
@@ -238,7 +247,7 @@ def _kill_target(kill: str | None, specs: list[NodeSpec]) -> tuple[str, float] |
         t = float('nan')
     if len(match) != 1 or not math.isfinite(t):
         raise ValueError(
-            f'--kill {kill!r}: expected NODE@T, NODE one of {", ".join(labels)} (or its '
+            f'{option} {kill!r}: expected NODE@T, NODE one of {", ".join(labels)} (or its '
             f'namespace) and T a time [s]'
         )
     return match[0], t
@@ -367,6 +376,10 @@ def run(args: argparse.Namespace) -> int:
             ),
         )
         kill = _kill_target(getattr(args, 'kill', None), specs)
+        freeze = _kill_target(getattr(args, 'freeze', None), specs, '--freeze')
+        if kill is not None and freeze is not None:
+            raise ValueError('--kill and --freeze: one node at a time')
+        kill, freeze = (freeze, True) if freeze is not None else (kill, False)
     except ValueError as exc:  # e.g. a grasp that cannot be reached at the start
         print(f'mmr run: {exc}', file=sys.stderr)
         if scratch is not None:
@@ -439,7 +452,7 @@ def run(args: argparse.Namespace) -> int:
                 and monitor.phase == 'running'
                 and monitor.elapsed >= kill[1]
             ):
-                graph.kill(kill[0])
+                graph.kill(kill[0], freeze)
                 killed = kill[0]
             dead = [d for d in graph.exited() if d[0].label() != killed]
             if dead:
@@ -747,6 +760,7 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
     # Testing options (module docstring), not shown by --help.
     p_run.add_argument('--kill', help=argparse.SUPPRESS)
+    p_run.add_argument('--freeze', help=argparse.SUPPRESS)
     p_run.add_argument('--command-timeout', type=float, help=argparse.SUPPRESS)
     p_run.set_defaults(func=run)
     p_list = sub.add_parser('list', help='list the shipped scenarios')

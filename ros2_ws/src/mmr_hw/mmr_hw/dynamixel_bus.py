@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from dynamixel_sdk import COMM_SUCCESS, GroupBulkRead, GroupSyncWrite, PacketHandler
 
+from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
 from mmr_hw.errors import (
     ConfigError,
@@ -58,6 +59,19 @@ class ArmState:
     voltage: np.ndarray  # [V]
     temperature: np.ndarray  # [°C]
     error: np.ndarray  # [-] status error byte per servo (int)
+
+
+def broadcast_torque_off(ph: PacketHandler, port) -> list[str]:
+    """The torque-off sequence (:data:`mmr_hw.mx64.TORQUE_OFF`) written to the broadcast id
+    254: every servo on the bus, no status packet to wait for (so a bus that does not answer
+    costs no timeout). Returns what the SDK refused; an OSError of the port is raised."""
+    failed = []
+    for what, (addr, size) in mx64.TORQUE_OFF:
+        fn = ph.write2ByteTxOnly if size == 2 else ph.write1ByteTxOnly
+        result = fn(port, dp.BROADCAST_ID, addr, 0)
+        if result != COMM_SUCCESS:
+            failed.append(f'{what}: {ph.getTxRxResult(result)}')
+    return failed
 
 
 class DynamixelBus:
@@ -207,6 +221,16 @@ class DynamixelBus:
                         if k == attempts - 1:
                             raise
 
+    def broadcast_disable(self) -> list[str]:
+        """:func:`broadcast_torque_off` on this bus: no answer awaited; returns the failures."""
+        if not self.is_open:
+            return [f'port {self._port.port_name!r} not open']
+        self._port.is_using = False
+        try:
+            return broadcast_torque_off(self._ph, self._port)
+        except PORT_ERRORS as exc:
+            return [f'dynamixel port {self._port.port_name!r}: {exc}']
+
     def disable(self) -> list[str]:
         """Torque off on every servo: Goal Torque 0, mode (70) = 0, Torque Enable (24) = 0.
 
@@ -221,11 +245,7 @@ class DynamixelBus:
         # every later call); the caller owns the bus now.
         self._port.is_using = False
         for i in self.ids:
-            for addr, size in (
-                mx64.GOAL_TORQUE,
-                mx64.TORQUE_CONTROL_MODE_ENABLE,
-                mx64.TORQUE_ENABLE,
-            ):
+            for _, (addr, size) in mx64.TORQUE_OFF:
                 fn = self._ph.write2ByteTxRx if size == 2 else self._ph.write1ByteTxRx
                 for attempt in range(STOP_TRIES):
                     try:

@@ -12,12 +12,12 @@ It waits for PID to end (``os.pidfd_open``: woken at once, no polling; a 10 ms p
 kernel has no pidfd), or, with ``--heartbeat-fd`` (the read end of a pipe the node writes one
 byte to every control cycle), for the heartbeat to stop for :data:`FREEZE_TIMEOUT` (a frozen
 node: SIGSTOP, a deadlock; the guardian then SIGKILLs it, so it never writes to a bus again).
-Then it opens each bus and writes, to the broadcast id 254, Goal Torque 0,
-Torque Control Mode Enable 0 and Torque Enable 0 — the hw node's own shutdown order — three
-times over (the dead node may have left half a packet on the wire), prints what it did on
-stderr (the node's log) and exits. After a clean shutdown the node has done the same already; the
-guardian's writes then change nothing. The base boards stop their motors by their own watchdog
-(0.25 s without a frame).
+Then it opens each bus and writes, to the broadcast id 254, Goal Torque 0, Torque Control Mode
+Enable 0 and Torque Enable 0 (``mmr_hw.mx64.TORQUE_OFF``, the hw node's own shutdown order;
+``mmr_hw.dynamixel_bus.broadcast_torque_off``) three times over (the dead node may have left
+half a packet on the wire), prints what it did on stderr (the node's log) and exits. After a
+clean shutdown the node has done the same already; the guardian's writes then change nothing.
+The base boards stop their motors by their own watchdog (0.25 s without a frame).
 """
 
 from __future__ import annotations
@@ -29,14 +29,12 @@ import signal
 import sys
 import time
 
-from dynamixel_sdk import COMM_SUCCESS, PacketHandler
+from dynamixel_sdk import PacketHandler
 
-from mmr_hw import mx64
+from mmr_hw.dynamixel_bus import broadcast_torque_off
 from mmr_hw.errors import HwError
 from mmr_hw.transport import UrlPortHandler
 
-#: The broadcast id of Dynamixel protocol 1.0 (every servo on the bus, no status packet).
-BROADCAST_ID = 254
 #: Each write sequence is sent this many times [-].
 REPEATS = 3
 #: A hw node whose heartbeat (one byte per control cycle on the heartbeat pipe) stops this long
@@ -134,19 +132,7 @@ def torque_off(url: str, baudrate: int) -> str | None:
     failed = []
     try:
         for _ in range(REPEATS):
-            for what, result in (
-                ('Goal Torque', ph.write2ByteTxOnly(port, BROADCAST_ID, mx64.GOAL_TORQUE[0], 0)),
-                (
-                    'Torque Control Mode Enable',
-                    ph.write1ByteTxOnly(port, BROADCAST_ID, mx64.TORQUE_CONTROL_MODE_ENABLE[0], 0),
-                ),
-                (
-                    'Torque Enable',
-                    ph.write1ByteTxOnly(port, BROADCAST_ID, mx64.TORQUE_ENABLE[0], 0),
-                ),
-            ):
-                if result != COMM_SUCCESS:
-                    failed.append(f'{what}: {ph.getTxRxResult(result)}')
+            failed += broadcast_torque_off(ph, port)
             port.ser.flush()
     except OSError as exc:
         return f'{url}: {exc}'

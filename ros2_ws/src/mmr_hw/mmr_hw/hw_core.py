@@ -31,8 +31,10 @@ Behaviour (docs/hw.md §Safety):
 - **Team fault**: any :class:`~mmr_hw.errors.HwError` of a device (a port lost, ``max_comm_errors``
   bulk reads in a row without answer, a failed sync write) or a servo reporting overload /
   overheating latches a fault and stops the whole team (they hold one object): every robot's
-  wheels disabled and servos torque-disabled. Afterwards :meth:`write` sends nothing and
-  :meth:`read` returns no fresh state, until the core is rebuilt.
+  wheels disabled and servos torque-disabled. Afterwards :meth:`write` sends no command, only
+  the safe stop again every :data:`SAFE_STOP_REPEAT_S` (wheels disabled, torque off broadcast:
+  no answer awaited), so that a bus that missed it (a pulled cable plugged back) gets it when
+  it is back; :meth:`read` returns no fresh state, until the core is rebuilt.
 - **Team stop**: once the team has been commanded, a robot without an accepted command for its
   ``team_stop_timeout`` [s] (0.5 by default, longer than the watchdog) latches a team fault the
   same way: a frozen or dead controller must not leave its partners pushing the object alone.
@@ -85,6 +87,10 @@ __all__ = [
 
 #: ``log(level, message)``, level one of 'debug', 'info', 'warn', 'error'.
 LogFn = Callable[[str, str], None]
+
+
+#: While a fault is latched, the safe stop is sent again this often [s] (module docstring).
+SAFE_STOP_REPEAT_S = 0.1
 
 
 class ServoShutdown(HwError):
@@ -352,14 +358,37 @@ class _Robot:
         return True
 
     def safe_stop(self) -> list[str]:
-        """Best effort: wheels disabled, then every servo torque off. Returns what failed."""
+        """Best effort: wheels disabled, then every servo torque off. Returns what failed.
+
+        The torque-off sequence is broadcast first (no answer awaited: every servo that can
+        hear it at once), then written to each servo with its status packet checked, unless
+        the bus has stopped answering (``max_comm_errors`` reads in a row missed: a pulled
+        cable): each unanswered write waits the SDK's packet timeout, and the dozens of them
+        would freeze the node (its guardian then kills it) for servos that cannot hear it.
+        """
         failures = []
         try:
             self.base.send_wheels(0.0, 0.0, enable=False)
         except HwError as exc:
             failures.append(f'{self.name} base: {exc}')
-        failures += [f'{self.name} arm: {f}' for f in self.arm.disable()]
+        failures += [f'{self.name} arm: {f}' for f in self.arm.broadcast_disable()]
+        if self.consecutive_comm >= self.p['max_comm_errors']:
+            failures.append(
+                f'{self.name} arm: torque off broadcast, not verified: the bus did not answer '
+                f'its last {self.consecutive_comm} reads'
+            )
+        else:
+            failures += [f'{self.name} arm: {f}' for f in self.arm.disable()]
         return failures
+
+    def repeat_safe_stop(self) -> None:
+        """The safe stop again, without waiting for any answer: wheels disabled, the torque-off
+        sequence broadcast. Failures are expected (a bus that is gone) and not reported."""
+        try:
+            self.base.send_wheels(0.0, 0.0, enable=False)
+        except HwError:
+            pass
+        self.arm.broadcast_disable()
 
     # -- state -------------------------------------------------------------------------------
     def base_pose(self) -> np.ndarray:
@@ -419,6 +448,7 @@ class HardwareCore:
         self._pool: ThreadPoolExecutor | None = None
         self.fault = ''  # latched team fault; '' = none
         self.fault_robot = ''
+        self._last_safe_stop = -math.inf  # when the safe stop was last repeated [s]
         self.cycles = 0
         self.overruns = 0
         self._cycle_times: list[float] = []
@@ -548,6 +578,7 @@ class HardwareCore:
                 if e is not None:
                     self.set_command(i, self.joint_names(i), np.asarray(e, dtype=float), now)
         if self.fault:
+            self._repeat_safe_stop(now)
             return
         if self._team_silent(now):
             return
@@ -650,6 +681,16 @@ class HardwareCore:
                 )
                 return True
         return False
+
+    def _repeat_safe_stop(self, now: float) -> None:
+        """While a fault is latched: the safe stop again every :data:`SAFE_STOP_REPEAT_S`, so
+        that a bus that did not hear it (a pulled cable plugged back, a loose connector, a
+        servo that was powered off) gets torque off the moment it is back."""
+        if now - self._last_safe_stop < SAFE_STOP_REPEAT_S:
+            return
+        self._last_safe_stop = now
+        for r in self.robots:
+            r.repeat_safe_stop()
 
     def team_fault(self, robot: str, why: str) -> None:
         """Latch a fault of ``robot``: every robot's wheels disabled and arm torque off (they

@@ -136,6 +136,7 @@ class HwNode(Node):
     def _control_cycle(self) -> None:
         self._beat()
         if self.core.fault:
+            self.core.write(time.monotonic())  # no command: the safe stop repeated (hw_core)
             return
         for r, sub in zip(self.core.robot_names, self._cmd_subs, strict=True):
             n = sub.get_publisher_count()  # 2 µs

@@ -30,6 +30,13 @@ PRESENT_TEMPERATURE = (43, 1)
 CURRENT = (68, 2)
 TORQUE_CONTROL_MODE_ENABLE = (70, 1)
 GOAL_TORQUE = (71, 2)
+#: Torque off, in this order: Goal Torque 0 first (no burst when the mode changes), then the
+#: torque control mode off, then Torque Enable off: (name, (address, size)), each written 0.
+TORQUE_OFF = (
+    ('Goal Torque', GOAL_TORQUE),
+    ('Torque Control Mode Enable', TORQUE_CONTROL_MODE_ENABLE),
+    ('Torque Enable', TORQUE_ENABLE),
+)
 CONTROL_TABLE_SIZE = 74
 
 MODEL_NUMBER_MX64 = 310  # MX-64 model number (e-manual)

@@ -256,13 +256,19 @@ def test_team_fault_stops_every_robot(two):
             assert s.table[24] == 0 and s.table[70] == 0 and s.word(71) == 0, name
     for name in ('mmr1', 'mmr2'):
         assert wait_until(lambda n=name: two.board(n).commands[-1].enable is False)
-    # Latched: nothing more is sent to the devices.
+    # Latched: no command is sent any more, only the safe stop again every SAFE_STOP_REPEAT_S
+    # (a bus that missed it gets it when it is back): torque-off broadcasts, disabled wheels.
     n_bus = len(two.buses['mmr1'].instructions)
     n_board = len(two.board('mmr1').commands)
-    two.cycles(0.2, TAU)
+    two.cycles(0.35, TAU)
     time.sleep(0.05)
-    assert len(two.buses['mmr1'].instructions) == n_bus
-    assert len(two.board('mmr1').commands) == n_board
+    again = two.buses['mmr1'].instructions[n_bus:]
+    assert 2 <= len(again) // len(mx64.TORQUE_OFF) <= 5, len(again)  # 0.35 s at 0.1 s
+    off = {addr for _, (addr, _) in mx64.TORQUE_OFF}
+    for ins in again:
+        assert ins.dxl_id == dp.BROADCAST_ID and ins.inst == dp.WRITE, ins
+        assert ins.params[0] in off and not any(ins.params[1:]), ins
+    assert all(c.enable is False for c in two.board('mmr1').commands[n_board:])
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
@@ -326,14 +332,16 @@ def test_deactivate_order_wheels_then_servos(two):
         ('mmr2', 'wheels', False),
         ('mmr2', 'arm'),
     ]
-    for n, bus in two.buses.items():  # per servo: Goal Torque 0, mode 0, torque enable 0
+    # Per bus: the sequence broadcast (every servo at once, no answer awaited), then per servo
+    # with its answer checked: Goal Torque 0, mode 0, torque enable 0.
+    for n, bus in two.buses.items():
         writes = [
             (i.dxl_id, i.params[0], bytes(i.params[1:]))
             for i in bus.instructions[marks[n] :]
             if i.inst == dp.WRITE
         ]
         expect = []
-        for sid in IDS:
+        for sid in (dp.BROADCAST_ID, *IDS):
             expect += [(sid, 71, b'\x00\x00'), (sid, 70, b'\x00'), (sid, 24, b'\x00')]
         assert writes == expect, n
 

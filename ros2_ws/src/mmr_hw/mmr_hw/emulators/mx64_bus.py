@@ -118,6 +118,7 @@ class MX64Bus:
         self._last = None
         self._drop = 0
         self._corrupt = 0
+        self.pulled = False
         self.instructions: list[dp.Instruction] = []
 
     # -- fault injection ---------------------------------------------------------------------
@@ -132,6 +133,15 @@ class MX64Bus:
 
     def drop_next(self, n: int = 1) -> None:
         self._drop += n
+
+    def pull_cable(self) -> None:
+        """The bus cable pulled between the adapter and the servos: nothing reaches them and
+        nothing comes back (the servos keep what they were last told) until :meth:`plug_cable`."""
+        self.pulled = True
+
+    def plug_cable(self) -> None:
+        self.pulled = False
+        self.parser = dp.InstructionParser()  # what was on the wire when it was pulled is lost
 
     def corrupt_next(self, n: int = 1) -> None:
         self._corrupt += n
@@ -148,6 +158,8 @@ class MX64Bus:
         return pkt
 
     def on_bytes(self, data: bytes, now: float) -> bytes:
+        if self.pulled:
+            return b''
         out = bytearray()
         for ins in self.parser.feed(data):
             self.instructions.append(ins)
