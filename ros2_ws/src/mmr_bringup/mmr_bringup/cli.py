@@ -21,7 +21,7 @@ same graph), shows progress, stops everything cleanly at the end or on Ctrl-C, a
 A formation scenario (``kind: formation``, thesis Ch. 3, docs/formation.md) runs the same way:
 the sim, the virtual leader and one follower per robot, supervised on ``/leader/status``; the
 options of the transport graph (``--law``, ``--robots``, ``--wrench-source``, ``--backend hw``)
-are refused. Two testing options, not shown by ``--help``: ``--kill NODE@T`` SIGKILLs the node
+are refused. Testing options, not shown by ``--help``: ``--kill NODE@T`` SIGKILLs the node
 ``NODE`` (its label, e.g. ``mmr2/follower``, or its namespace, ``mmr2``) once the run's time
 reaches T [s] (a robot lost mid-run; its exit is then not a failure), ``--freeze NODE@T``
 SIGSTOPs it instead (a node that hangs: it is killed when the run stops), and ``--command-timeout
