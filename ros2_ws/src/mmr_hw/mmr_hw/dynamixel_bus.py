@@ -232,7 +232,7 @@ class DynamixelBus:
             return [f'dynamixel port {self._port.port_name!r}: {exc}']
 
     def disable(self) -> list[str]:
-        """Torque off on every servo: Goal Torque 0, mode (70) = 0, Torque Enable (24) = 0.
+        """Torque off on every servo: :data:`mmr_hw.mx64.TORQUE_OFF`, servo by servo.
 
         Best effort: each write is tried up to :data:`STOP_TRIES` times (a status packet lost
         once is not a servo left on), every servo even when one fails; returns the failures

@@ -12,8 +12,9 @@ It waits for PID to end (``os.pidfd_open``: woken at once, no polling; a 10 ms p
 kernel has no pidfd), or, with ``--heartbeat-fd`` (the read end of a pipe the node writes one
 byte to every control cycle), for the heartbeat to stop for :data:`FREEZE_TIMEOUT` (a frozen
 node: SIGSTOP, a deadlock; the guardian then SIGKILLs it, so it never writes to a bus again).
-Then it opens each bus and writes, to the broadcast id 254, Goal Torque 0, Torque Control Mode
-Enable 0 and Torque Enable 0 (``mmr_hw.mx64.TORQUE_OFF``, the hw node's own shutdown order;
+Then it opens each bus and writes, to the broadcast id 254, the torque-off sequence
+(``mmr_hw.mx64.TORQUE_OFF``: Goal Torque 0, Torque Enable 0, torque mode 0, Torque Enable 0;
+the hw node's own shutdown order;
 ``mmr_hw.dynamixel_bus.broadcast_torque_off``) three times over (the dead node may have left
 half a packet on the wire), prints what it did on stderr (the node's log) and exits. After a
 clean shutdown the node has done the same already; the guardian's writes then change nothing.

@@ -30,10 +30,15 @@ PRESENT_TEMPERATURE = (43, 1)
 CURRENT = (68, 2)
 TORQUE_CONTROL_MODE_ENABLE = (70, 1)
 GOAL_TORQUE = (71, 2)
-#: Torque off, in this order: Goal Torque 0 first (no burst when the mode changes), then the
-#: torque control mode off, then Torque Enable off: (name, (address, size)), each written 0.
+#: Torque off, in this order, each written 0: (name, (address, size)). Goal Torque 0 first (in
+#: torque mode: no torque from here on), then Torque Enable off, and only then the torque
+#: control mode off: with Torque Enable still 1, leaving torque mode puts the servo in
+#: position mode, which drives to its Goal Position at up to stall torque (the old order,
+#: mode off before Torque Enable off, had that window). Torque Enable off once more, in case
+#: leaving the mode turned it on again.
 TORQUE_OFF = (
     ('Goal Torque', GOAL_TORQUE),
+    ('Torque Enable', TORQUE_ENABLE),
     ('Torque Control Mode Enable', TORQUE_CONTROL_MODE_ENABLE),
     ('Torque Enable', TORQUE_ENABLE),
 )

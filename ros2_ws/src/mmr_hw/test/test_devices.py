@@ -12,7 +12,7 @@ from mmr_hw import mx64
 from mmr_hw.base_link import BaseLink
 from mmr_hw.dynamixel_bus import DynamixelBus, check_sdk_version
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
-from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.mx64_bus import MX64Bus, Servo
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_hw.errors import ConfigError, DynamixelCommError, TransportError
 from mmr_hw.transport import open_port
@@ -174,7 +174,7 @@ def test_disable_retries_a_lost_status_packet_and_reports_a_dead_servo(arm):
     emu.drop_next(2)  # the first two answers lost: the first torque-off write is tried 3 times
     assert bus.disable() == []
     writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03][start:]
-    assert writes[:3] == [(1, 71)] * 3 and writes[3] == (1, 70)
+    assert writes[:3] == [(1, 71)] * 3 and writes[3] == (1, mx64.TORQUE_OFF[1][1][0])
     assert all(emu.servos[i].word(24) == 0 for i in emu.servos)  # every servo torque-off
     emu.drop_next(3)  # three in a row: reported, and the other servos are still tried
     failures = bus.disable()
@@ -193,3 +193,20 @@ def test_open_retries_a_lost_status_packet_and_names_a_silent_servo(arm):
     emu.drop_next(3)  # three in a row: that servo is not there
     with pytest.raises(DynamixelCommError, match='no status packet'):
         bus.open()
+
+
+def test_the_torque_off_sequence_has_no_moment_of_torque():
+    """Written one register at a time to a servo in torque mode, whose Goal Position is far
+    from where it is: after Goal Torque 0 no write leaves it producing torque. The old order
+    (mode off before Torque Enable off) left it in position mode with torque on: stall torque
+    toward the old Goal Position, until the next write (the emulator's servo model)."""
+    servo = Servo(1, 0.02, 0.5, 0.02, q0=math.pi)
+    servo.write(mx64.GOAL_POSITION[0], (0).to_bytes(2, 'little'))  # far from tick 2048
+    for addr, value in ((mx64.TORQUE_CONTROL_MODE_ENABLE[0], 1), (mx64.TORQUE_ENABLE[0], 1)):
+        servo.write(addr, bytes([value]))
+    servo.write(mx64.GOAL_TORQUE[0], (300).to_bytes(2, 'little'))
+    assert servo.torque() != 0.0  # torque mode, driving
+    for k, (what, (addr, size)) in enumerate(mx64.TORQUE_OFF):
+        servo.write(addr, bytes(size))
+        assert servo.torque() == 0.0, f'torque after writing {what} (step {k + 1})'
+    assert servo.table[24] == 0 and servo.table[70] == 0 and servo.word(71) == 0

@@ -333,7 +333,7 @@ def test_deactivate_order_wheels_then_servos(two):
         ('mmr2', 'arm'),
     ]
     # Per bus: the sequence broadcast (every servo at once, no answer awaited), then per servo
-    # with its answer checked: Goal Torque 0, mode 0, torque enable 0.
+    # with its answer checked: Goal Torque 0, torque enable 0, mode 0, torque enable 0.
     for n, bus in two.buses.items():
         writes = [
             (i.dxl_id, i.params[0], bytes(i.params[1:]))
@@ -342,7 +342,7 @@ def test_deactivate_order_wheels_then_servos(two):
         ]
         expect = []
         for sid in (dp.BROADCAST_ID, *IDS):
-            expect += [(sid, 71, b'\x00\x00'), (sid, 70, b'\x00'), (sid, 24, b'\x00')]
+            expect += [(sid, addr, bytes(size)) for _, (addr, size) in mx64.TORQUE_OFF]
         assert writes == expect, n
 
 
