@@ -459,6 +459,39 @@ def test_a_pulled_arm_cable_stops_the_team_and_torque_goes_off_once_plugged_back
     assert torque_off() and fresh_rig['proc'].poll() is None
 
 
+def test_radio_loss_stops_the_team_and_the_link_coming_back_re_enables_nothing(fresh_rig):
+    """The radio link lost (out of range) for 1 s: before, it was a warning, and the boards
+    re-enabled their motors the moment the link was back, on the host's stale setpoints. Now
+    no telemetry for ``radio_timeout`` (0.5 s) latches the team fault: every servo torque off;
+    the board has stopped by its own watchdog, and once the link is back it hears only
+    disabled wheel commands (the repeated safe stop)."""
+    probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
+    probe.run(0.5, TAU)
+    board = radio.boards[ADDR]
+    assert board.enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    radio.out_of_range()
+    t0 = time.monotonic()
+
+    def reported():
+        return probe.diag and any(
+            st.level == DiagnosticStatus.ERROR and 'radio silent' in st.message
+            for st in probe.diag[-1].status
+        )
+
+    assert probe.wait_for(reported, 10.0, TAU), [
+        (st.name, st.level, st.message) for st in (probe.diag[-1].status if probe.diag else [])
+    ]
+    print(f'radio lost to the reported team fault: {time.monotonic() - t0:.3f} s')
+    assert all(bus.servos[i].table[24] == 0 for i in IDS)  # the arm: torque off
+    assert not board.enabled  # the board's own watchdog
+    n = len(board.commands)
+    radio.out_of_range(False)
+    probe.run(1.0, TAU)  # the link is back, the controller still commands
+    assert len(board.commands) > n, 'no frame reached the board after the link came back'
+    assert all(c.enable is False for c in board.commands[n:])
+    assert not board.enabled and all(bus.servos[i].table[24] == 0 for i in IDS)
+
+
 def test_servos_lose_torque_when_the_hw_node_is_killed(fresh_rig):
     """SIGKILL of the hw node mid-run: before, every MX-64T kept Torque Enable = 1 and its last
     Goal Torque for as long as it was watched (protocol 1.0 has no bus watchdog). The guardian

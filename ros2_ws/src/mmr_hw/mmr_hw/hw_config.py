@@ -69,6 +69,13 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
         0.5,
         'no effort command this long, once the team commanded: the whole team stops [s]; 0: off',
     ),
+    (
+        'radio_timeout',
+        'float',
+        0.5,
+        'no telemetry from the base board this long: the whole team stops, latched (no '
+        're-enable on stale setpoints when the link returns) [s]; 0: off',
+    ),
     ('board_watchdog', 'float', 0.25, "base board's own watchdog [s]"),
     ('board_kp', 'float', 0.05, 'board PI proportional gain [duty/(rad/s)]'),
     ('board_ki', 'float', 0.5, 'board PI integral gain [duty/rad]'),
@@ -423,6 +430,11 @@ def _validate_robot(p: dict, label, sources: dict, control_rate: float) -> None:
         p['team_stop_timeout'] == 0 or p['team_stop_timeout'] >= p['watchdog_timeout'],
         'team_stop_timeout',
         f'must be 0 (off) or >= watchdog_timeout {p["watchdog_timeout"]:g} s',
+    )
+    need(
+        p['radio_timeout'] == 0 or p['radio_timeout'] >= 2.0 / p['base_rate'],
+        'radio_timeout',
+        f'must be 0 (off) or >= two base periods ({2.0 / p["base_rate"]:g} s)',
     )
 
 

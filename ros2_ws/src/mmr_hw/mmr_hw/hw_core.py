@@ -35,6 +35,10 @@ Behaviour (docs/hw.md §Safety):
   the safe stop again every :data:`SAFE_STOP_REPEAT_S` (wheels disabled, torque off broadcast:
   no answer awaited), so that a bus that missed it (a pulled cable plugged back) gets it when
   it is back; :meth:`read` returns no fresh state, until the core is rebuilt.
+- **Radio loss**: a board without telemetry for its ``radio_timeout`` [s] (0.5 by default;
+  from :meth:`HardwareCore.activate` before the first one) latches a team fault the same way:
+  the board stops its motors by its own watchdog, and the latch keeps the link's return from
+  re-enabling them on a stale setpoint.
 - **Team stop**: once the team has been commanded, a robot without an accepted command for its
   ``team_stop_timeout`` [s] (0.5 by default, longer than the watchdog) latches a team fault the
   same way: a frozen or dead controller must not leave its partners pushing the object alone.
@@ -449,6 +453,7 @@ class HardwareCore:
         self.fault = ''  # latched team fault; '' = none
         self.fault_robot = ''
         self._last_safe_stop = -math.inf  # when the safe stop was last repeated [s]
+        self._activated_at: float | None = None  # when activate() ended [s]
         self.cycles = 0
         self.overruns = 0
         self._cycle_times: list[float] = []
@@ -515,10 +520,11 @@ class HardwareCore:
             self.close()
             raise
         self.active = True
+        self._activated_at = now
 
     def deactivate(self) -> list[str]:
         """Safe stop of every robot, in this order per robot: wheels disabled (ENABLE off,
-        setpoint 0), then every servo Goal Torque 0, torque mode off, torque enable off. Best
+        setpoint 0), then every servo torque off (:data:`mmr_hw.mx64.TORQUE_OFF`). Best
         effort: every device is tried; returns (and logs) what failed. A read still in flight
         in a bus thread (a signal landed in :meth:`read`) is waited for first."""
         self.active = False
@@ -610,6 +616,8 @@ class HardwareCore:
             except HwError as exc:
                 self.team_fault(r.name, f'{type(exc).__name__}: {exc}')
                 return self._state(now, [()] * len(self.robots), fresh=None)
+        if self._radio_silent(now):
+            return self._state(now, [()] * len(self.robots), fresh=None)
         # The buses are independent ports: their round trips overlap (the SDK waits on the
         # serial port without the GIL), so N robots take about one robot's read.
         if self._pool is None:
@@ -678,6 +686,25 @@ class HardwareCore:
                     r.name,
                     f'team stop: no effort command for {now - since:.3f} s '
                     f'(team_stop_timeout {limit:g} s)',
+                )
+                return True
+        return False
+
+    def _radio_silent(self, now: float) -> bool:
+        """Radio loss: a board without telemetry for its ``radio_timeout`` (counted from
+        :meth:`activate` before the first one) latches a team fault. The board has stopped its
+        motors by its own watchdog by then; the latch keeps the link's return from re-enabling
+        them on a stale setpoint. True if it did."""
+        for r in self.robots:
+            limit = r.p['radio_timeout']
+            since = r.last_telemetry_time
+            if since is None:
+                since = self._activated_at
+            if limit > 0 and since is not None and now - since > limit:
+                self.team_fault(
+                    r.name,
+                    f'radio silent: no telemetry from the base board for {now - since:.3f} s '
+                    f'(radio_timeout {limit:g} s)',
                 )
                 return True
         return False

@@ -178,6 +178,7 @@ class BaseRadio:
         self._last = None
         self._drop = self._corrupt = self._corrupt_payload = self._truncate = 0
         self._inject = bytearray()
+        self.gone = False
 
     # -- fault injection ---------------------------------------------------------------------
     def drop_next(self, n: int = 1) -> None:
@@ -191,6 +192,11 @@ class BaseRadio:
 
     def truncate_next(self, n: int = 1) -> None:
         self._truncate += n
+
+    def out_of_range(self, gone: bool = True) -> None:
+        """The radio link lost (``gone``) or back: while lost, nothing reaches the boards and
+        nothing comes back; the boards go on (their own watchdog stops the motors)."""
+        self.gone = gone
 
     def inject(self, data: bytes) -> None:
         self._inject += data
@@ -230,6 +236,8 @@ class BaseRadio:
         return frame
 
     def on_bytes(self, data: bytes, now: float) -> bytes:
+        if self.gone:
+            return b''
         out = bytearray()
         for pkt in self.deframer.feed(data):
             if pkt.get_frame_type_value() != xbee.TRANSMIT_REQUEST:
@@ -253,7 +261,8 @@ class BaseRadio:
         for board in self.boards.values():
             for _ in range(n):
                 for reply in board.step(dt / n):
-                    out += self._frame(board, reply)
+                    if not self.gone:
+                        out += self._frame(board, reply)
         return bytes(out)
 
 
