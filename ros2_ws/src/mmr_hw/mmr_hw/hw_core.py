@@ -36,7 +36,7 @@ Behaviour (docs/hw.md §Safety):
   no answer awaited), so that a bus that missed it (a pulled cable plugged back) gets it when
   it is back; :meth:`read` returns no fresh state, until the core is rebuilt.
 - **Radio loss**: a board without telemetry for its ``radio_timeout`` [s] (0.5 by default;
-  from :meth:`HardwareCore.activate` before the first one) latches a team fault the same way:
+  from the first :meth:`HardwareCore.read` before the first one) latches a team fault the same way:
   the board stops its motors by its own watchdog, and the latch keeps the link's return from
   re-enabling them on a stale setpoint.
 - **Team stop**: once the team has been commanded, a robot without an accepted command for its
@@ -453,7 +453,7 @@ class HardwareCore:
         self.fault = ''  # latched team fault; '' = none
         self.fault_robot = ''
         self._last_safe_stop = -math.inf  # when the safe stop was last repeated [s]
-        self._activated_at: float | None = None  # when activate() ended [s]
+        self._first_read_at: float | None = None  # the first read() [s]
         self.cycles = 0
         self.overruns = 0
         self._cycle_times: list[float] = []
@@ -520,7 +520,6 @@ class HardwareCore:
             self.close()
             raise
         self.active = True
-        self._activated_at = now
 
     def deactivate(self) -> list[str]:
         """Safe stop of every robot, in this order per robot: wheels disabled (ENABLE off,
@@ -616,6 +615,8 @@ class HardwareCore:
             except HwError as exc:
                 self.team_fault(r.name, f'{type(exc).__name__}: {exc}')
                 return self._state(now, [()] * len(self.robots), fresh=None)
+        if self._first_read_at is None:
+            self._first_read_at = now
         if self._radio_silent(now):
             return self._state(now, [()] * len(self.robots), fresh=None)
         # The buses are independent ports: their round trips overlap (the SDK waits on the
@@ -691,15 +692,15 @@ class HardwareCore:
         return False
 
     def _radio_silent(self, now: float) -> bool:
-        """Radio loss: a board without telemetry for its ``radio_timeout`` (counted from
-        :meth:`activate` before the first one) latches a team fault. The board has stopped its
+        """Radio loss: a board without telemetry for its ``radio_timeout`` (counted from the
+        first :meth:`read` before the first one) latches a team fault. The board has stopped its
         motors by its own watchdog by then; the latch keeps the link's return from re-enabling
         them on a stale setpoint. True if it did."""
         for r in self.robots:
             limit = r.p['radio_timeout']
             since = r.last_telemetry_time
             if since is None:
-                since = self._activated_at
+                since = self._first_read_at
             if limit > 0 and since is not None and now - since > limit:
                 self.team_fault(
                     r.name,
