@@ -77,6 +77,23 @@ TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]
 WATCHDOG = 0.1  # [s] the node's watchdog_timeout here (the default)
 
 
+def _start(cmd: list[str], env: dict, log: Path):
+    """A node process with its output in ``log``: (process, open log file)."""
+    fh = open(log, 'w')  # noqa: SIM115 (closed by _stop)
+    return subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT), fh
+
+
+def _stop(proc: subprocess.Popen, log) -> None:
+    """SIGINT a node (SIGKILL after 10 s) and close its log file."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    log.close()
+
+
 class Rig:
     """One hw node over fresh emulators, and a node here that commands it."""
 
@@ -112,8 +129,7 @@ class Rig:
         for k, v in sets.items():
             cmd += ['-p', f'{k}:={v}']
         self.log = tmp / f'hw-{time.monotonic_ns()}.log'
-        self._fh = open(self.log, 'w')  # noqa: SIM115 (closed in close)
-        self.proc = subprocess.Popen(cmd, env=env, stdout=self._fh, stderr=subprocess.STDOUT)
+        self.proc, self._fh = _start(cmd, env, self.log)
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = Node('bench_safety', context=self.ctx)
@@ -160,13 +176,7 @@ class Rig:
         return all(self.bus.servos[i].table[24] == 0 for i in IDS)
 
     def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        self._fh.close()
+        _stop(self.proc, self._fh)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
         time.sleep(0.3)  # the guardian writes torque off once the node is gone
@@ -196,8 +206,7 @@ class SimRig:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         cmd = [sys.executable, '-m', 'mmr_sim.sim_node', '--ros-args', '--params-file', str(path)]
         self.log = tmp / f'sim-{time.monotonic_ns()}.log'
-        self._fh = open(self.log, 'w')  # noqa: SIM115 (closed in close)
-        self.proc = subprocess.Popen(cmd, env=env, stdout=self._fh, stderr=subprocess.STDOUT)
+        self.proc, self._fh = _start(cmd, env, self.log)
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = Node('bench_safety_sim', context=self.ctx)
@@ -274,13 +283,7 @@ class SimRig:
         """Stop the node; returns 'late periods/periods' from its last /sim/status."""
         st = self.status
         late = f'{st.late_periods}/{st.step}' if st is not None else '?'
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        self._fh.close()
+        _stop(self.proc, self._fh)
         self.ex.shutdown(timeout_sec=0.5)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)

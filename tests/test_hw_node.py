@@ -94,6 +94,28 @@ def value(status: DiagnosticStatus, key: str) -> str:
     return next(kv.value for kv in status.values if kv.key == key)
 
 
+def all_torque_off(bus) -> bool:
+    """Every emulated servo with Torque Enable 0, torque mode 0 and Goal Torque 0."""
+    return all(
+        s.table[24] == 0 and s.table[70] == 0 and s.word(71) == 0 for s in bus.servos.values()
+    )
+
+
+def wait_for_error(probe, text: str, timeout: float, effort=None) -> None:
+    """Until the latest /diagnostics holds an ERROR whose message contains ``text``; the
+    statuses seen are the assertion's message."""
+
+    def reported():
+        return probe.diag and any(
+            st.level == DiagnosticStatus.ERROR and text in st.message
+            for st in probe.diag[-1].status
+        )
+
+    assert probe.wait_for(reported, timeout, effort), [
+        (st.name, st.level, st.message) for st in (probe.diag[-1].status if probe.diag else [])
+    ]
+
+
 def _env(domain: int) -> dict:
     return dict(
         os.environ,
@@ -406,13 +428,7 @@ def test_emergency_stop_is_the_latched_team_safe_stop(fresh_rig):
         assert bus.servos[i].word(71) == 0
     assert board.commands[-1].enable is False
 
-    def reported():
-        return probe.diag and any(
-            st.level == DiagnosticStatus.ERROR and 'emergency stop' in st.message
-            for st in probe.diag[-1].status
-        )
-
-    assert probe.wait_for(reported, 5.0)
+    wait_for_error(probe, 'emergency stop', 5.0)
     assert fresh_rig['proc'].poll() is None  # still up, reporting
 
 
@@ -429,15 +445,7 @@ def test_a_pulled_arm_cable_stops_the_team_and_torque_goes_off_once_plugged_back
     assert any(bus.servos[i].word(71) & mx64.MAGNITUDE_MAX for i in IDS)  # torque applied
     bus.pull_cable()
 
-    def reported():
-        return probe.diag and any(
-            st.level == DiagnosticStatus.ERROR and 'DynamixelCommError' in st.message
-            for st in probe.diag[-1].status
-        )
-
-    assert probe.wait_for(reported, 10.0, TAU), [
-        (st.name, st.level, st.message) for st in (probe.diag[-1].status if probe.diag else [])
-    ]
+    wait_for_error(probe, 'DynamixelCommError', 10.0, TAU)  # the latched fault
     board = radio.boards[ADDR]
     assert board.commands[-1].enable is False  # the platform stopped
     # Unreachable: the servos still hold their torque (what only a power cut ends).
@@ -445,18 +453,11 @@ def test_a_pulled_arm_cable_stops_the_team_and_torque_goes_off_once_plugged_back
     t0 = time.monotonic()
     bus.plug_cable()
 
-    def torque_off():
-        return all(
-            bus.servos[i].table[24] == 0
-            and bus.servos[i].table[70] == 0
-            and bus.servos[i].word(71) == 0
-            for i in IDS
-        )
-
-    assert probe.wait_for(torque_off, 5.0, TAU), 'plugged back, the servos kept their torque'
+    ok = probe.wait_for(lambda: all_torque_off(bus), 5.0, TAU)
+    assert ok, 'plugged back, the servos kept their torque'
     print(f'cable plugged back to every servo torque off: {(time.monotonic() - t0) * 1e3:.0f} ms')
     probe.run(0.5, TAU)  # commands keep coming: the fault stays latched, torque stays off
-    assert torque_off() and fresh_rig['proc'].poll() is None
+    assert all_torque_off(bus) and fresh_rig['proc'].poll() is None
 
 
 def test_radio_loss_stops_the_team_and_the_link_coming_back_re_enables_nothing(fresh_rig):
@@ -472,15 +473,7 @@ def test_radio_loss_stops_the_team_and_the_link_coming_back_re_enables_nothing(f
     radio.out_of_range()
     t0 = time.monotonic()
 
-    def reported():
-        return probe.diag and any(
-            st.level == DiagnosticStatus.ERROR and 'radio silent' in st.message
-            for st in probe.diag[-1].status
-        )
-
-    assert probe.wait_for(reported, 10.0, TAU), [
-        (st.name, st.level, st.message) for st in (probe.diag[-1].status if probe.diag else [])
-    ]
+    wait_for_error(probe, 'radio silent', 10.0, TAU)
     print(f'radio lost to the reported team fault: {time.monotonic() - t0:.3f} s')
     assert all(bus.servos[i].table[24] == 0 for i in IDS)  # the arm: torque off
     assert not board.enabled  # the board's own watchdog
@@ -506,19 +499,11 @@ def test_servos_lose_torque_when_the_hw_node_is_killed(fresh_rig):
     fresh_rig['proc'].send_signal(signal.SIGKILL)
     fresh_rig['proc'].wait(timeout=10)
 
-    def torque_off():
-        return all(
-            bus.servos[i].table[24] == 0
-            and bus.servos[i].table[70] == 0
-            and bus.servos[i].word(71) == 0
-            for i in IDS
-        )
-
     end = time.monotonic() + 10.0
-    while not torque_off() and time.monotonic() < end:
+    while not all_torque_off(bus) and time.monotonic() < end:
         time.sleep(0.005)
     took = time.monotonic() - t0
-    assert torque_off(), 'the servos kept their torque after the hw node was killed'
+    assert all_torque_off(bus), 'the servos kept their torque after the hw node was killed'
     print(f'SIGKILL to every servo torque off: {took * 1e3:.0f} ms')
     end = time.monotonic() + 10.0
     log = ''
