@@ -64,7 +64,7 @@ from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenario
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.estop import ESTOP_FAULT
-from mmr_ros.node_main import PARENT_ENV
+from mmr_ros.node_main import PARENT_ENV, STACKS_SIGNAL
 
 __all__ = ['main', 'executable_path', 'write_metrics']
 
@@ -144,6 +144,9 @@ class _Graph:
                     proc.kill()
                     proc.wait()
 
+    def _label(self, proc: subprocess.Popen) -> str:
+        return next((s.label() for s, p, _ in self.procs if p is proc), f'pid {proc.pid}')
+
     def exited(self) -> list[tuple[NodeSpec, int, Path]]:
         return [(s, p.returncode, log) for s, p, log in self.procs if p.poll() is not None]
 
@@ -158,12 +161,20 @@ class _Graph:
             self._stop([p for _, p, _ in group])
         return {s.label(): p.returncode for s, p, _ in self.procs}
 
-    @staticmethod
-    def _stop(procs: list[subprocess.Popen]) -> None:
+    def _stop(self, procs: list[subprocess.Popen]) -> None:
         for sig, grace in ((signal.SIGINT, _STOP_GRACE), (signal.SIGTERM, _STOP_GRACE)):
             for p in procs:
                 if p.poll() is None:
                     try:
+                        if sig == signal.SIGTERM:
+                            # Still up after SIGINT: its stacks into its log (faulthandler,
+                            # mmr_ros.node_main) for whoever reads why it hung, and say so.
+                            p.send_signal(STACKS_SIGNAL)
+                            print(
+                                f'mmr run: {self._label(p)} did not stop within {_STOP_GRACE:g} s '
+                                f'of SIGINT: SIGTERM (its threads\' stacks are in its log)',
+                                file=sys.stderr,
+                            )
                         p.send_signal(sig)
                         p.send_signal(signal.SIGCONT)  # a frozen node (--freeze) handles it too
                     except ProcessLookupError:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
@@ -34,6 +35,8 @@ class NodeFault(Exception):
 
 #: Set once SIGINT or SIGTERM arrived: from then on an error out of rclpy is the shutdown.
 _stopping = False
+#: The signal that makes a node print every thread's stack (faulthandler) and go on.
+STACKS_SIGNAL = signal.SIGUSR1
 
 
 def _on_stop_signal(signum, frame) -> None:
@@ -97,6 +100,10 @@ def spin_node(
     # Installed before rclpy.init, so rclpy's own handlers chain to these.
     signal.signal(signal.SIGINT, _on_stop_signal)
     signal.signal(signal.SIGTERM, _on_stop_signal)
+    # SIGUSR1: every thread's stack on stderr (the node's log), from C, even while the main
+    # thread is blocked in a call that holds off Python's handlers: what mmr run asks of a node
+    # that does not stop after SIGINT (STACKS_SIGNAL), before it escalates.
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
     watch_parent()
     rclpy.init(args=args)
     try:

@@ -1,0 +1,57 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""``spin_node``: a node asked for its stacks (STACKS_SIGNAL) prints every thread's stack and
+goes on; SIGINT then stops it cleanly. ``mmr run`` asks this of a node that did not stop
+within its grace after SIGINT, before it escalates (the log then says where it hung)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from mmr_ros.node_main import STACKS_SIGNAL
+
+pytestmark = pytest.mark.system
+
+NODE = """
+import rclpy.node
+from mmr_ros.node_main import spin_node
+
+def make():
+    node = rclpy.node.Node('stacks_probe')
+    node.create_timer(0.05, lambda: None)
+    print('up', flush=True)
+    return node
+
+spin_node(make, 'stacks_probe')
+"""
+
+
+def test_a_node_prints_its_stacks_on_request_and_still_stops_cleanly(tmp_path):
+    log = tmp_path / 'node.log'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    with open(log, 'w') as fh:
+        proc = subprocess.Popen(
+            [sys.executable, '-c', NODE], stdout=fh, stderr=subprocess.STDOUT, env=env
+        )
+        try:
+            end = time.monotonic() + 60
+            while 'up' not in log.read_text() and time.monotonic() < end:
+                assert proc.poll() is None, log.read_text()
+                time.sleep(0.05)
+            time.sleep(0.3)  # spinning
+            proc.send_signal(STACKS_SIGNAL)
+            end = time.monotonic() + 10
+            while 'most recent call first' not in log.read_text() and time.monotonic() < end:
+                time.sleep(0.05)
+            text = log.read_text()
+            assert 'most recent call first' in text and 'Current thread' in text, text
+            assert 'in spin' in text, text  # the main thread's stack, in the executor
+            assert proc.poll() is None  # and it goes on
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=30) == 0, log.read_text()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
