@@ -42,6 +42,7 @@ Behaviour (docs/hw.md §Safety):
 - **Team stop**: once the team has been commanded, a robot without an accepted command for its
   ``team_stop_timeout`` [s] (0.5 by default, longer than the watchdog) latches a team fault the
   same way: a frozen or dead controller must not leave its partners pushing the object alone.
+  A robot not commanded yet has :data:`TEAM_START_S` from the team's first command.
 - **Wheels**: the commanded wheel torque, clamped to ``wheel_torque_limit``, goes through the
   virtual wheel (:class:`~mmr_hw.wheel_core.TorqueToSpeed`) at ``base_rate`` and is sent as the
   speed setpoint of the board's PI loop; the reported wheel effort is that clamped torque.
@@ -95,6 +96,8 @@ LogFn = Callable[[str, str], None]
 
 #: While a fault is latched, the safe stop is sent again this often [s] (module docstring).
 SAFE_STOP_REPEAT_S = 0.1
+#: Team stop: a robot not commanded yet has this long after the team's first command [s].
+TEAM_START_S = 2.0
 
 
 class ServoShutdown(HwError):
@@ -682,6 +685,10 @@ class HardwareCore:
         for r in self.robots:
             limit = r.p['team_stop_timeout']
             since = r.cmd_time if r.cmd_time is not None else self._team_commanded
+            if r.cmd_time is None and limit > 0:
+                # Not commanded yet: its controller may start a little after its partners'
+                # (discovery, a busy machine: seen at 0.5 s in CI); it has TEAM_START_S.
+                limit = max(limit, TEAM_START_S)
             if limit > 0 and now - since > limit:
                 self.team_fault(
                     r.name,

@@ -273,6 +273,48 @@ def test_team_fault_stops_every_robot(two):
 
 
 @pytest.mark.system
+@pytest.mark.system
+def test_a_robot_whose_controller_starts_late_has_the_start_allowance(two):
+    # mmr1 commanded from the start, mmr2's controller only 1 s later (discovery on a busy
+    # machine; CI saw 0.5 s): not a team stop (TEAM_START_S), and once mmr2 has commanded the
+    # usual team_stop_timeout holds for it. A robot never commanded stops the team after
+    # TEAM_START_S.
+    from mmr_hw.hw_core import TEAM_START_S
+
+    core = two.core
+    t0 = time.monotonic()
+    while time.monotonic() < t0 + 1.0:
+        now = time.monotonic()
+        assert core.set_command(0, JOINTS, TAU, now)
+        core.write(now)
+        core.read(time.monotonic())
+        time.sleep(1.0 / RATE)
+    assert not core.fault, core.fault
+    two.cycles(0.3, TAU)  # both commanded now
+    assert not core.fault, core.fault
+    assert TEAM_START_S > 1.0
+
+
+@pytest.mark.system
+def test_a_robot_never_commanded_stops_the_team_after_the_start_allowance(two):
+    from mmr_hw.hw_core import TEAM_START_S
+
+    core = two.core
+    t0 = time.monotonic()
+    t_fault = None
+    while t_fault is None and time.monotonic() < t0 + TEAM_START_S + 3.0:
+        now = time.monotonic()
+        assert core.set_command(0, JOINTS, TAU, now)  # only mmr1
+        core.write(now)
+        if core.fault:
+            t_fault = now
+        core.read(time.monotonic())
+        time.sleep(1.0 / RATE)
+    assert t_fault is not None, 'no team stop'
+    assert TEAM_START_S < t_fault - t0 <= TEAM_START_S + 0.5
+    assert core.status(time.monotonic()).fault_robot == 'mmr2'
+
+
 def test_a_silent_robot_stops_the_team(two):
     # mmr2's controller falls silent: its watchdog zeroes mmr2 alone after 0.1 s, and after
     # team_stop_timeout the whole team stops (mmr1 would otherwise push the object alone).
