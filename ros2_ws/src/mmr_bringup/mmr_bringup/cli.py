@@ -153,10 +153,14 @@ class _Graph:
     def stop(self) -> dict[str, int]:
         """SIGINT every node, then SIGTERM, then SIGKILL; return each exit code.
 
-        The recorder stops last, so the bag holds the last messages of the others (the final
-        statuses and deadline-miss counts the metrics read)."""
-        recorder = [x for x in self.procs if x[0].executable == 'recorder']
-        others = [x for x in self.procs if x[0].executable != 'recorder']
+        The recorder and the live view stop last, so the bag holds the last messages of the
+        others (the final statuses and deadline-miss counts the metrics read), and so that no
+        reliable writer is destroyed while they, its readers, are torn down beside it: the
+        state publisher hung for 20 s in ``Publisher.destroy`` with the live view stopping
+        beside it (its stacks, CI17)."""
+        last = ('recorder', 'live_view')
+        recorder = [x for x in self.procs if x[0].executable in last]
+        others = [x for x in self.procs if x[0].executable not in last]
         for group in (others, recorder):
             self._stop([p for _, p, _ in group])
         return {s.label(): p.returncode for s, p, _ in self.procs}
