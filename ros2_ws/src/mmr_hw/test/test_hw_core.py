@@ -272,7 +272,20 @@ def test_team_fault_stops_every_robot(two):
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
-@pytest.mark.system
+def _command_mmr1_only(core, until: float) -> float | None:
+    """Bus cycles at RATE with only mmr1 commanded, until ``until`` (monotonic) or a latched
+    fault; returns when the fault came (None: none)."""
+    while time.monotonic() < until:
+        now = time.monotonic()
+        assert core.set_command(0, JOINTS, TAU, now)
+        core.write(now)
+        if core.fault:
+            return now
+        core.read(time.monotonic())
+        time.sleep(1.0 / RATE)
+    return None
+
+
 @pytest.mark.system
 def test_a_robot_whose_controller_starts_late_has_the_start_allowance(two):
     # mmr1 commanded from the start, mmr2's controller only 1 s later (discovery on a busy
@@ -282,14 +295,7 @@ def test_a_robot_whose_controller_starts_late_has_the_start_allowance(two):
     from mmr_hw.hw_core import TEAM_START_S
 
     core = two.core
-    t0 = time.monotonic()
-    while time.monotonic() < t0 + 1.0:
-        now = time.monotonic()
-        assert core.set_command(0, JOINTS, TAU, now)
-        core.write(now)
-        core.read(time.monotonic())
-        time.sleep(1.0 / RATE)
-    assert not core.fault, core.fault
+    assert _command_mmr1_only(core, time.monotonic() + 1.0) is None, core.fault
     two.cycles(0.3, TAU)  # both commanded now
     assert not core.fault, core.fault
     assert TEAM_START_S > 1.0
@@ -301,20 +307,13 @@ def test_a_robot_never_commanded_stops_the_team_after_the_start_allowance(two):
 
     core = two.core
     t0 = time.monotonic()
-    t_fault = None
-    while t_fault is None and time.monotonic() < t0 + TEAM_START_S + 3.0:
-        now = time.monotonic()
-        assert core.set_command(0, JOINTS, TAU, now)  # only mmr1
-        core.write(now)
-        if core.fault:
-            t_fault = now
-        core.read(time.monotonic())
-        time.sleep(1.0 / RATE)
+    t_fault = _command_mmr1_only(core, t0 + TEAM_START_S + 3.0)
     assert t_fault is not None, 'no team stop'
     assert TEAM_START_S < t_fault - t0 <= TEAM_START_S + 0.5
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
+@pytest.mark.system
 def test_a_silent_robot_stops_the_team(two):
     # mmr2's controller falls silent: its watchdog zeroes mmr2 alone after 0.1 s, and after
     # team_stop_timeout the whole team stops (mmr1 would otherwise push the object alone).
@@ -323,15 +322,7 @@ def test_a_silent_robot_stops_the_team(two):
     limit = two.cfg.robots[1]['team_stop_timeout']
     assert limit == 0.5  # the default
     t_last = core.robots[1].cmd_time  # mmr2's last accepted command
-    t_fault = None
-    while t_fault is None and time.monotonic() < t_last + 3.0:
-        now = time.monotonic()
-        assert core.set_command(0, JOINTS, TAU, now)  # mmr1 still commanded
-        core.write(now)
-        if core.fault:
-            t_fault = now
-        core.read(time.monotonic())
-        time.sleep(1.0 / RATE)
+    t_fault = _command_mmr1_only(core, t_last + 3.0)  # mmr1 still commanded
     assert t_fault is not None, 'no team stop'
     assert limit < t_fault - t_last <= limit + 3.0 / RATE
     status = core.status(time.monotonic())
