@@ -111,6 +111,8 @@ def _publisher_main(n: int, rate: float, nsubs: int, clock_extra: int) -> int:
                 return 2
             rclpy.spin_once(node, timeout_sec=0.05)
         print('MATCHED', flush=True)
+        if sys.stdin.readline().strip() != 'GO':  # the test's listener has matched us too
+            return 2
         i = 0
         period = 1.0 / rate
         next_t = time.monotonic()
@@ -153,10 +155,17 @@ def _start_publisher(
     return subprocess.Popen(
         [sys.executable, __file__, 'pub', str(n), str(rate), str(nsubs), str(clock_extra)],
         env=env,
+        stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def _go(publisher: subprocess.Popen) -> None:
+    """Let the publisher start (it waits for this line once its writers matched)."""
+    publisher.stdin.write('GO\n')
+    publisher.stdin.flush()
 
 
 def _wait_line(proc: subprocess.Popen, word: str, timeout: float) -> None:
@@ -194,6 +203,7 @@ class _Listener:
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from rclpy.context import Context
+        from rclpy.event_handler import SubscriptionEventCallbacks
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -202,6 +212,7 @@ class _Listener:
         self.node = rclpy.create_node('recorder_test_listener', context=self.ctx)
         self.got: dict[str, list] = {t: [] for t in TOPICS}
         self.lock = threading.Lock()
+        self.matched: dict[str, int] = {t: 0 for t in TOPICS}
         for topic in TOPICS:
             rel = ReliabilityPolicy.RELIABLE if topic in RELIABLE else ReliabilityPolicy.BEST_EFFORT
             self.node.create_subscription(
@@ -209,6 +220,9 @@ class _Listener:
                 topic,
                 lambda m, t=topic: self._on(t, m),
                 QoSProfile(depth=100, reliability=rel),
+                event_callbacks=SubscriptionEventCallbacks(
+                    matched=lambda info, t=topic: self.matched.__setitem__(t, info.current_count)
+                ),
             )
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
@@ -226,6 +240,16 @@ class _Listener:
             if time.monotonic() > deadline:
                 raise AssertionError(f'no publisher of {topic} in the graph after {timeout} s')
             time.sleep(0.05)
+
+    def wait_matched(self, timeout: float = 30.0) -> None:
+        """Until every reader of this listener has matched the publisher's writer. The
+        writer's own match (the publisher's MATCHED) can come first; a volatile reader misses
+        what was written before its side matched (CI17: the first 6 of 60 on /clock)."""
+        deadline = time.monotonic() + timeout
+        while any(n < 1 for n in self.matched.values()):
+            if time.monotonic() > deadline:
+                raise AssertionError(f'the listener did not match within {timeout} s: {self.matched}')
+            time.sleep(0.02)
 
     def _on(self, topic: str, msg) -> None:
         with self.lock:
@@ -277,6 +301,8 @@ def test_round_trip(tmp_path, ros_env, ros_domain_id):
     publisher = _start_publisher(ros_env, N, RATE, nsubs=3, clock_extra=1)
     try:
         _wait_line(publisher, 'MATCHED', 90)
+        listener.wait_matched()
+        _go(publisher)
         # The type hashes the publisher advertises over DDS: independent truth for the bag's.
         dds_hash = {t: listener.publisher_hash(t) for t in TOPICS}
         _wait_line(publisher, 'DONE', 60)
@@ -358,6 +384,7 @@ def test_sigint_sigterm_complete_sigkill_recoverable(tmp_path, ros_env):
     publisher = _start_publisher(ros_env, 0, 100.0, nsubs=3)  # without end, at 100 Hz
     try:
         _wait_line(publisher, 'MATCHED', 90)
+        _go(publisher)
         time.sleep(3.0)
         t_kill = time.time_ns()
         recorders['kill'].send_signal(signal.SIGKILL)

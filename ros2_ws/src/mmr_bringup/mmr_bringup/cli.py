@@ -64,7 +64,7 @@ from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenario
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.estop import ESTOP_FAULT
-from mmr_ros.node_main import PARENT_ENV, STACKS_SIGNAL
+from mmr_ros.node_main import PARENT_ENV, STACKS_SIGNAL, TEARDOWN_EXIT_CODE, TEARDOWN_LIMIT_S
 
 __all__ = ['main', 'executable_path', 'write_metrics']
 
@@ -565,7 +565,15 @@ def run(args: argparse.Namespace) -> int:
     elif interrupted:
         print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
         result = 130
-    bad = {k: v for k, v in codes.items() if v not in (0, -signal.SIGINT) and k != killed}
+    stuck = sorted(k for k, v in codes.items() if v == TEARDOWN_EXIT_CODE)
+    if stuck:
+        print(
+            f'mmr run: warning: {", ".join(stuck)} did its work but not its DDS teardown within '
+            f'{TEARDOWN_LIMIT_S:g} s, and was ended (its log has the stacks)',
+            file=sys.stderr,
+        )
+    ok = (0, -signal.SIGINT, TEARDOWN_EXIT_CODE)
+    bad = {k: v for k, v in codes.items() if v not in ok and k != killed}
     if bad and not failure:
         print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)
         result = result or 1

@@ -121,8 +121,10 @@ class RecorderNode(TopicMirrorNode):
                 print(f'[recorder] {text}', file=sys.stderr)
 
     def destroy_node(self) -> None:
-        self.drop_subscriptions()  # first, so that nothing writes to a closed bag
+        # The bag first: no callback runs once the executor has stopped, and destroying the
+        # subscriptions is middleware teardown, which can be cut short (node_main's limit).
         self.close_bag()
+        self.drop_subscriptions()
         super().destroy_node()
 
 

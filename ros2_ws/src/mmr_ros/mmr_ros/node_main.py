@@ -17,13 +17,33 @@ from rclpy.node import Node
 
 from mmr_ros.executor import LeanExecutor
 
-__all__ = ['FAULT_EXIT_CODE', 'PARENT_ENV', 'NodeFault', 'spin', 'spin_node', 'watch_parent']
+__all__ = [
+    'FAULT_EXIT_CODE',
+    'PARENT_ENV',
+    'TEARDOWN_EXIT_CODE',
+    'TEARDOWN_LIMIT_S',
+    'NodeFault',
+    'spin',
+    'spin_node',
+    'watch_parent',
+]
 
 #: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
 PARENT_ENV = 'MMR_PARENT_PID'
 
 #: Exit code of a node that stopped on a :class:`NodeFault` (1: bad parameter or crash).
 FAULT_EXIT_CODE = 3
+
+#: How long a node's teardown (``destroy_node``, then rclpy's shutdown) may take [s]. Fast DDS
+#: can deadlock deleting a reliable writer or reader while the matched endpoints of other
+#: processes are deleted at the same moment (seen in CI: a state publisher stuck 20 s in
+#: ``Publisher.destroy`` while the live view, its reader, stopped beside it; eProsima/Fast-DDS
+#: #6193 is of this kind). The node's own last work (the hw node's safe stop, the recorder's
+#: bag) is done before its endpoints are destroyed, so such a node is ended, not waited for.
+TEARDOWN_LIMIT_S = 5.0
+#: Exit code of a node whose work ended cleanly but whose teardown passed
+#: :data:`TEARDOWN_LIMIT_S` (its stacks are in its log): ``mmr run`` warns, and does not fail.
+TEARDOWN_EXIT_CODE = 4
 
 
 class NodeFault(Exception):
@@ -123,8 +143,40 @@ def spin_node(
         if rclpy.ok() and not _stopping:
             raise
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        _teardown(node, prog, FAULT_EXIT_CODE if fault is not None else 0)
     if fault is not None:
         print(f'{prog}: fault: {fault}', file=sys.stderr, flush=True)
         sys.exit(FAULT_EXIT_CODE)
+
+
+def _teardown(node: Node, prog: str, code: int) -> None:
+    """``destroy_node`` and rclpy's shutdown, bounded by :data:`TEARDOWN_LIMIT_S`.
+
+    Past the limit a watcher thread prints why with every thread's stack and ends the process
+    at once (``os._exit``): with :data:`TEARDOWN_EXIT_CODE`, or ``code`` if the node had failed
+    already. Should the stuck call hold the GIL, so that no Python thread runs, faulthandler's
+    C timer ends the process 2 s later with its stacks and exit code 1.
+    """
+    done = threading.Event()
+
+    def watch() -> None:
+        if done.wait(TEARDOWN_LIMIT_S):
+            return
+        print(
+            f'{prog}: teardown did not end within {TEARDOWN_LIMIT_S:g} s (stuck destroying '
+            'its DDS endpoints; stacks below): ending the process without it',
+            file=sys.stderr,
+            flush=True,
+        )
+        faulthandler.dump_traceback(all_threads=True)
+        sys.stdout.flush()
+        os._exit(code or TEARDOWN_EXIT_CODE)
+
+    faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + 2.0, exit=True)
+    threading.Thread(target=watch, name='teardown_limit', daemon=True).start()
+    try:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    finally:
+        done.set()
+        faulthandler.cancel_dump_traceback_later()

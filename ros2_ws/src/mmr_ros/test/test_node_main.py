@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from mmr_ros.node_main import STACKS_SIGNAL
+from mmr_ros.node_main import STACKS_SIGNAL, TEARDOWN_EXIT_CODE
 
 pytestmark = pytest.mark.system
 
@@ -55,3 +55,61 @@ def test_a_node_prints_its_stacks_on_request_and_still_stops_cleanly(tmp_path):
         finally:
             if proc.poll() is None:
                 proc.kill()
+
+
+STUCK_NODE = """
+import ctypes, sys, time
+import rclpy.node
+import mmr_ros.node_main as nm
+
+nm.TEARDOWN_LIMIT_S = 0.5  # the test's own limit: the behaviour, not the number
+
+class Stuck(rclpy.node.Node):
+    def destroy_node(self):
+        print('destroying', flush=True)
+        if sys.argv[1] == 'gil':
+            ctypes.PyDLL(None).sleep(60)  # a C call that keeps the GIL: no Python thread runs
+        else:
+            time.sleep(60)  # stuck as the DDS deadlock is, with the GIL released
+        super().destroy_node()
+
+def make():
+    node = Stuck('stuck_probe')
+    node.create_timer(0.05, lambda: None)
+    print('up', flush=True)
+    return node
+
+nm.spin_node(make, 'stuck_probe')
+"""
+
+
+@pytest.mark.parametrize(
+    ('how', 'code', 'says'),
+    [
+        ('released', TEARDOWN_EXIT_CODE, 'teardown did not end within 0.5 s'),
+        ('gil', 1, 'Timeout (0:00:02'),
+    ],
+)
+def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, code, says):
+    """A teardown that hangs ends the process past TEARDOWN_LIMIT_S: exit code 4 (``mmr run``
+    warns) with a message and the stuck stack, or, if the stuck call holds the GIL,
+    faulthandler's own timer 2 s later with exit code 1."""
+    log = tmp_path / 'node.log'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    with open(log, 'w') as fh:
+        proc = subprocess.Popen(
+            [sys.executable, '-c', STUCK_NODE, how], stdout=fh, stderr=subprocess.STDOUT, env=env
+        )
+        try:
+            end = time.monotonic() + 60
+            while 'up' not in log.read_text() and time.monotonic() < end:
+                assert proc.poll() is None, log.read_text()
+                time.sleep(0.05)
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=30) == code, log.read_text()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    text = log.read_text()
+    assert 'destroying' in text and says in text, text
+    assert 'in destroy_node' in text, text  # where it was stuck
