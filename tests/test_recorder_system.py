@@ -248,7 +248,7 @@ class _Listener:
         deadline = time.monotonic() + timeout
         while any(n < 1 for n in self.matched.values()):
             if time.monotonic() > deadline:
-                raise AssertionError(f'the listener did not match within {timeout} s: {self.matched}')
+                raise AssertionError(f'no match within {timeout} s: {self.matched}')
             time.sleep(0.02)
 
     def _on(self, topic: str, msg) -> None:
