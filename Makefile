@@ -23,8 +23,8 @@ format: setup
 check: setup lint  ## lint, then the tests without the system marker (no process, no DDS), 2 at once
 	$(ENV) bash scripts/check.sh
 
-test: setup lint  ## setup if needed, build, lint, the whole test suite
-	$(ENV) python -m pytest
+test: setup lint  ## setup if needed, build, lint, the whole test suite in two workers (conftest.py)
+	$(ENV) python -m pytest -n 2 --durations=25
 
 demo: setup  ## the Ch. 4 simulation: two robots, 30 % mismatch, VDC; metrics table and outputs
 	$(ENV) mmr run ch4_sim --report --out runs/demo-$$(date +%Y%m%d-%H%M%S)

@@ -12,6 +12,12 @@ process only. The hooks below enforce the marker: while a test without ``system`
 run or torn down (its fixtures of every scope included), starting a subprocess (``subprocess``,
 ``os.system``, ``os.fork``, ``os.posix_spawn``) or initialising an rclpy context fails it, naming
 what it started.
+
+``make test`` runs the suite in two pytest-xdist workers (``-n 2``), one per core: the
+whole-run graphs are latency-bound (each node takes about a fifth of a core), so two side by
+side take little longer than one. :func:`pytest_xdist_make_scheduler` keeps each file on one
+worker (its module fixtures run once) and the files that share a session run on the same one;
+:func:`pytest_collection_modifyitems` hands out the longest first, so both workers end together.
 """
 
 import os
@@ -119,3 +125,55 @@ def pytest_runtest_call(item):
 def pytest_runtest_teardown(item, nextitem):
     with _guard(item):
         return (yield)
+
+
+# pytest-xdist: groups and order ---------------------------------------------------------------
+
+#: Files that share a session run (``ch4_vdc_run``): one work unit, so the run is made once.
+SHARED_RUNS = {
+    'tests/test_closed_loop.py': 'ch4_vdc_run',
+    'tests/test_force_observer_system.py': 'ch4_vdc_run',
+}
+#: The work units that take longest, longest first (``--durations`` of a full ``make test``):
+#: handed out first; everything else follows, files with system tests before the others.
+LONGEST_FIRST = [
+    'ch4_vdc_run',
+    'tests/test_laws_system.py',
+    'tests/test_sliding_mode_system.py',
+    'tests/test_formation_system.py',
+    'tests/test_run_stop.py',
+    'tests/test_hw_system.py',
+]
+
+
+def _unit(nodeid: str) -> str:
+    """The work unit of a test: its file, or its shared run's name."""
+    path = nodeid.split('::', 1)[0]
+    return SHARED_RUNS.get(path, path)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """Whole files to a worker (their module fixtures run once), :data:`SHARED_RUNS` together,
+    in the order of the collection (sorted below). xdist's own ``loadgroup`` would do it by
+    marks, but it reads the ``_nodeid`` that pytest 9 no longer has."""
+    from xdist.scheduler import LoadScopeScheduling
+
+    class FileUnits(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return _unit(nodeid)
+
+    return FileUnits(config, log)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        return
+
+    def rank(item: pytest.Item) -> int:
+        unit = _unit(item.nodeid)
+        if unit in LONGEST_FIRST:
+            return LONGEST_FIRST.index(unit)
+        return len(LONGEST_FIRST) + (item.get_closest_marker('system') is None)
+
+    items.sort(key=rank)  # stable: each file keeps its own order; the same in every worker

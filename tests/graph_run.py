@@ -30,7 +30,9 @@ ROS domains
 -----------
 :func:`draw_domain` draws the domain ids of the whole suite: from ``MMR_TEST_DOMAINS``
 (``30-39`` or ``30,31,35``) if set, so that test sessions of several people on one machine
-can be kept apart, else from 1..100 (Fast DDS's safe range).
+can be kept apart, else from 1..100 (Fast DDS's safe range). Under pytest-xdist (``make test``
+runs two workers) worker k of n draws only every n-th id of that pool from the k-th on, so
+the workers' graphs never share a domain.
 """
 
 from __future__ import annotations
@@ -65,12 +67,19 @@ _rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), 'little'))
 
 def _domains() -> list[int]:
     spec = os.environ.get('MMR_TEST_DOMAINS', '').strip()
-    if not spec:
-        return list(range(1, 101))
     ids: list[int] = []
-    for part in spec.split(','):
+    if not spec:
+        ids = list(range(1, 101))
+    for part in spec.split(',') if spec else ():
         lo, _, hi = part.partition('-')
         ids.extend(range(int(lo), int(hi or lo) + 1))
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')  # 'gw0', 'gw1', ...
+    count = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+    if worker.startswith('gw') and count > 1:
+        share = ids[int(worker[2:]) % count :: count]
+        if not share:
+            raise ValueError(f'MMR_TEST_DOMAINS={spec!r} has fewer ids than the {count} workers')
+        return share
     return ids
 
 
