@@ -21,6 +21,7 @@ worker (its module fixtures run once) and the files that share a session run on 
 """
 
 import os
+import signal
 import subprocess
 import sys
 from contextlib import contextmanager
@@ -33,6 +34,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / 'tests'))
 import graph_run  # noqa: E402
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# A shell without job control starts a background job (`make test &`, nohup) with SIGINT
+# ignored, and every process below inherits that: a test's child that relies on Python's
+# default KeyboardInterrupt then ignores the SIGINT that stops it (graph_run's stand-in waited
+# out its 60 s grace). A handler here is reset to the default in every child at exec.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 os.environ['ROS_DOMAIN_ID'] = str(graph_run.draw_domain())
 

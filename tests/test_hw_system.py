@@ -202,11 +202,14 @@ def _run_ch4_exp(tmp_path, ros_env, ros_domain_id, scenario, hw_yaml, radio, bus
     assert metrics['duration_s'] > 0.5 * DURATION
 
     # The arms were driven: Goal Torque sync writes on both buses, non-zero ones among them (the
-    # controllers' torques; the watchdog alone writes zeros). 200 Hz bus cycle over > 3 s.
+    # controllers' torques; the watchdog alone writes zeros). How many is the bus cycle's rate,
+    # a benchmark's figure (bench_hw): 200 Hz over > 3 s on a quiet machine, 103 writes with two
+    # other graphs running beside (CI18). Here only that the arms were driven, and the count.
     for rn, bus in buses.items():
         n, nonzero = _goal_torque_writes(bus)
-        assert n > 200, f'{rn}: {n} Goal Torque writes'
-        assert nonzero > 50, f'{rn}: {nonzero} non-zero Goal Torque writes of {n}'
+        print(f'{rn}: {n} Goal Torque writes, {nonzero} non-zero, in {wall:.1f} s of wall time')
+        assert n > 50, f'{rn}: {n} Goal Torque writes'
+        assert nonzero > 20, f'{rn}: {nonzero} non-zero Goal Torque writes of {n}'
     # Both platforms got enabled wheel commands through the shared radio.
     for rn, addr in ADDRS.items():
         cmds = radio.boards[addr].commands

@@ -167,7 +167,9 @@ def control_chatter(
 
 
 def summary_table(metrics: Mapping[str, Any]) -> str:
-    """A short fixed-width table of the headline metrics, for the terminal."""
+    """A short fixed-width table of the headline metrics, for the terminal; a warning line
+    for each robot of ``wheel_unloaded`` (a driven wheel that lost the ground)."""
+    loads = metrics.get('wheel_load_min_n') or {}
     rows = [
         ('object position RMS', metrics.get('position_rms_m'), 1000.0, 'mm'),
         ('object position max', metrics.get('position_max_m'), 1000.0, 'mm'),
@@ -177,6 +179,7 @@ def summary_table(metrics: Mapping[str, Any]) -> str:
         ('grasp error max', metrics.get('grasp_error_max_m'), 1000.0, 'mm'),
         ('deadline misses', metrics.get('deadline_misses'), 1.0, ''),
         ('real-time factor', metrics.get('real_time_factor'), 1.0, 'x'),
+        ('wheel load min', min(loads.values(), default=None), 1.0, 'N'),
     ]
     lines = []
     for label, value, scale, unit in rows:
@@ -187,4 +190,9 @@ def summary_table(metrics: Mapping[str, Any]) -> str:
         else:
             shown = f'{value * scale:.4g}'
         lines.append(f'  {label:<22} {shown:>10} {unit}')
+    for robot in metrics.get('wheel_unloaded') or ():
+        lines.append(
+            f'  warning: a driven wheel of {robot} lost the ground (smallest normal force '
+            f'{loads.get(robot, math.nan):.3g} N): no traction there (docs/sim.md)'
+        )
     return '\n'.join(lines)

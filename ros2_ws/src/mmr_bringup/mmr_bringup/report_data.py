@@ -62,6 +62,9 @@ __all__ = [
 _OBJECT_TOPICS = ('/object/reference', '/object/state', '/sim/status')
 _ROBOT_KINDS = ('ee_wrench', 'effort_command', 'controller_state')
 _ROBOT_TOPIC = re.compile(rf'^/(mmr[0-9]+)/({"|".join(_ROBOT_KINDS)})$')
+#: A driven wheel pressed on the ground by less than this has lost its traction: the run's
+#: ``wheel_unloaded`` names the robot (metrics.json; ``mmr run`` warns) [N].
+WHEEL_UNLOADED_N = 1.0
 
 
 def metric_topics(robots: Sequence[str]) -> list[str]:
@@ -221,6 +224,9 @@ class RunData:
         Commands the sim missed (last status, all robots) [-].
     sim_rejected : int
         Commands the sim rejected: non-finite or wrong length (last status, all robots) [-].
+    wheel_load_min : dict of str to float
+        Per robot, the smallest normal force on a driven wheel since the start (last status's
+        ``wheel_load_min``) [N]; empty without one.
     robot : dict of str to RobotSeries
     counts : dict of str to int
         Messages read per topic.
@@ -256,6 +262,7 @@ class RunData:
     stamps: dict[str, int] = field(default_factory=dict)
     t_last_ns: int = 0
     sim_rejected: int = 0
+    wheel_load_min: dict[str, float] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -357,6 +364,7 @@ def read_run(
     effort: dict[str, list] = {}
     ctrl: dict[str, list] = {}
     sim: list[tuple[int, float, float, int]] = []
+    wheel_load_min: dict[str, float] = {}
     counts: dict[str, int] = {}
     try:
         with AnyReader([bag]) as reader:
@@ -400,6 +408,9 @@ def read_run(
                             int(np.sum(msg.rejected_commands)),
                         )
                     )
+                    # (a bag recorded before SimStatus had the field has no such attribute)
+                    mins = getattr(msg, 'wheel_load_min', ())
+                    wheel_load_min = dict(zip(msg.robot_names, map(float, mins), strict=False))
                 else:
                     robot, kind = _ROBOT_TOPIC.match(topic).groups()
                     if kind == 'ee_wrench':
@@ -528,6 +539,7 @@ def read_run(
         rtf=sim_arr[:, 2],
         sim_missed=int(sim_arr[-1, 3]) if len(sim_arr) else 0,
         sim_rejected=int(sim_arr[-1, 4]) if len(sim_arr) else 0,
+        wheel_load_min=wheel_load_min,
         robot=series,
         counts=counts,
         stamps={'/object/reference': len(ref), '/object/state': len(state)},
@@ -577,6 +589,8 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
         ``control_chatter_nm`` [N·m] (:func:`~mmr_bringup.metrics.control_chatter` of every
         robot's ``effort_command``, :func:`unique_efforts`);
         ``grasp_error_max_m`` — largest ``/sim/status.grasp_error_max`` [m] (NaN without one);
+        ``wheel_load_min_n`` — per robot, the smallest normal force on a driven wheel [N], and
+        ``wheel_unloaded`` — the robots for which it fell below :data:`WHEEL_UNLOADED_N`;
         ``deadline_misses`` — the controllers' last ``deadline_misses`` summed, plus the sim's
         missed commands [-], and the two parts (``deadline_misses_controllers`` per robot,
         ``missed_commands_sim``); ``real_time_factor`` [-] (:func:`_sim_real_time_factor`);
@@ -616,6 +630,10 @@ def run_metrics(data: RunData, settle: float = 2.0) -> dict[str, Any]:
     out['rejected_inputs_controllers'] = {r: rs.rejected_inputs for r, rs in data.robot.items()}
     out['rejected_commands_sim'] = data.sim_rejected
     out['real_time_factor'] = _sim_real_time_factor(data.sim_t, data.rtf)
+    out['wheel_load_min_n'] = data.wheel_load_min
+    out['wheel_unloaded'] = sorted(
+        r for r, f in data.wheel_load_min.items() if f < WHEEL_UNLOADED_N
+    )
     out['duration_s'] = float(data.t[-1]) if data.t.size else 0.0
     out['messages'] = {
         'object_reference': data.stamps.get('/object/reference', 0),

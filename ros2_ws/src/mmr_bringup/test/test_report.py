@@ -10,6 +10,7 @@ signals, not from the bag and not with ``mmr_bringup.metrics``.
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -254,6 +255,8 @@ def make_run(
                     rejected_commands=np.array([rejected[2] * k // (T - 10), 0], dtype=np.uint64),
                     grasp_error=1e-4 * math.sin(k),
                     grasp_error_max=1e-4 * (1 + k / T),
+                    wheel_load=np.array([40.0 - 0.01 * k, max(0.0, 30.0 - 0.1 * k)]),
+                    wheel_load_min=np.array([40.0 - 0.01 * k, max(0.0, 30.0 - 0.1 * k)]),
                     real_time_factor=0.5,
                     late_periods=0,
                     stopped="",
@@ -291,6 +294,9 @@ def expected_metrics(tr: dict, settle: float = 2.0) -> dict:
         'deadline_misses': 4 + 5 + 1 + 2,  # controllers' last + sim's last missed (k = 390)
         'real_time_factor': 0.5,
         'samples': int(keep.sum()),
+        # last status at k = 390: mmr2's wheel has been off the ground since k = 300
+        'wheel_load_min_n': {'mmr1': 40.0 - 0.01 * 390, 'mmr2': 0.0},
+        'wheel_unloaded': ['mmr2'],
     }
 
 
@@ -322,6 +328,8 @@ def test_metrics_from_bag_equal_the_known_signals(runs):
     want = expected_metrics(tr)
     assert m['samples'] == want['samples']
     assert m['deadline_misses'] == want['deadline_misses']
+    assert m['wheel_unloaded'] == want['wheel_unloaded']
+    assert m['wheel_load_min_n'] == pytest.approx(want['wheel_load_min_n'], rel=1e-12)
     for key in (
         'position_rms_m',
         'position_max_m',
@@ -594,3 +602,17 @@ def test_a_run_with_rejected_inputs_or_commands_fails(tmp_path, rejected, reason
     healthy = write_metrics(ok, ok / 'bag', {'exit_codes': {'sim': 0}})
     assert healthy['complete'] is True
     assert exit_code_after_metrics(0, None, healthy) == 0
+
+
+def test_the_terminal_table_warns_of_a_wheel_off_the_ground(runs):
+    """``mmr run``'s summary: the smallest wheel load of the run, and a warning naming each
+    robot of ``wheel_unloaded`` (here mmr2, whose wheel load reached 0 N at k = 300)."""
+    from mmr_bringup.metrics import summary_table
+
+    _, (run, _), _ = runs
+    text = summary_table(run_metrics(read_run(run)))
+    assert re.search(r'wheel load min\s+0 N', text), text
+    warnings = [line for line in text.splitlines() if 'warning' in line]
+    assert len(warnings) == 1 and 'mmr2 lost the ground' in warnings[0], text
+    assert 'no traction' in summary_table({'wheel_unloaded': ['mmr1']})
+    assert 'warning' not in summary_table({'wheel_load_min_n': {'mmr1': 12.0}})

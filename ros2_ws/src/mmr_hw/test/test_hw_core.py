@@ -366,13 +366,15 @@ def test_deactivate_order_wheels_then_servos(two):
         ('mmr2', 'arm'),
     ]
     # Per bus: the sequence broadcast (every servo at once, no answer awaited), then per servo
-    # with its answer checked: Goal Torque 0, torque enable 0, mode 0, torque enable 0.
+    # with its answer checked: Goal Torque 0, torque enable 0, mode 0, torque enable 0. A write
+    # whose status packet was lost is written again (STOP_TRIES; seen on a loaded machine in
+    # CI18): a repeat of the same write is the same step of the sequence.
     for n, bus in two.buses.items():
-        writes = [
-            (i.dxl_id, i.params[0], bytes(i.params[1:]))
-            for i in bus.instructions[marks[n] :]
-            if i.inst == dp.WRITE
-        ]
+        writes = []
+        for i in bus.instructions[marks[n] :]:
+            w = (i.dxl_id, i.params[0], bytes(i.params[1:]))
+            if i.inst == dp.WRITE and (not writes or writes[-1] != w):
+                writes.append(w)
         expect = []
         for sid in (dp.BROADCAST_ID, *IDS):
             expect += [(sid, addr, bytes(size)) for _, (addr, size) in mx64.TORQUE_OFF]

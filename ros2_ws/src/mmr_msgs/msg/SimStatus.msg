@@ -20,6 +20,11 @@ uint64[] rejected_commands
 # start [m] (how far the rigid grasp constraints stretch).
 float64 grasp_error
 float64 grasp_error_max
+# Per robot (robot_names order): the smallest normal force of the ground on any of its driven
+# wheels, at the end of the last control period and the smallest since the first [N]. Zero is a
+# wheel off the ground (no traction); NaN for a robot without driven wheels or before a step.
+float64[] wheel_load
+float64[] wheel_load_min
 # Sim time advanced over wall time elapsed, over the last status period [-].
 float64 real_time_factor
 # realtime: control periods that started more than one control period after their deadline

@@ -18,6 +18,7 @@ real time runs slower than it, and says so). See docs/sim.md.
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -428,6 +429,8 @@ class SimNode(Node):
         msg.rejected_commands = cnt['rejected']
         msg.grasp_error = s.grasp_error
         msg.grasp_error_max = s.grasp_error_max
+        msg.wheel_load = [float(min(r.wheel_load, default=math.nan)) for r in s.robots]
+        msg.wheel_load_min = self.world.wheel_load_min()
         msg.late_periods = self.late_periods
         msg.stopped = self.stopped
         wall = now - self._status_wall

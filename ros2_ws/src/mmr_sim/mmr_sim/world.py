@@ -18,9 +18,10 @@ Conventions (docs/sim.md):
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -115,6 +116,8 @@ class RobotState:
     grasp_position: np.ndarray  #: (3,) grasp frame origin in world [m]
     grasp_orientation: np.ndarray  #: (4,) quaternion of the grasp frame
     ee_wrench: np.ndarray  #: (6,) wrench the EE exerts on the object, in {T_ic} [N; N.m]
+    #: (w,) normal force of the ground on each driven wheel, at the last physics step [N]
+    wheel_load: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass
@@ -147,6 +150,8 @@ class _Robot:
     clamped: int = 0
     rejected: int = 0
     missed: int = 0
+    wheels: list[int] = field(default_factory=list)  # link indices of the driven wheels
+    wheel_load_min: float = float('inf')  # smallest wheel normal force since the first step [N]
 
 
 class SimWorld:
@@ -305,6 +310,7 @@ class SimWorld:
             forces=friction,
         )
         robot = _Robot(rc.name, body, joints, grasp_link, np.array(limits), np.zeros(len(joints)))
+        robot.wheels = sorted(wheel_links)
         # Placement.
         n_arm = sum(1 for n in self.desc.actuated_joints if not n.startswith('wheel'))
         arm_joints = [
@@ -583,12 +589,29 @@ class SimWorld:
                 T_wa = T_wo @ r.T_o_attach
                 gerr = max(gerr, float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3])))
                 aerr = max(aerr, rotation_angle(T_wg[:3, :3].T @ T_wa[:3, :3]))
-            robots.append(RobotState(q, dq, r.tau.copy(), bp, bq, btw, gp, gq, wrench))
+            load = self._wheel_load(r)
+            if self.step_count > 0 and load.size:  # contacts exist once physics has stepped
+                r.wheel_load_min = min(r.wheel_load_min, float(np.min(load)))
+            robots.append(RobotState(q, dq, r.tau.copy(), bp, bq, btw, gp, gq, wrench, load))
         self.grasp_error_max = max(self.grasp_error_max, gerr)
         self._state = WorldState(
             self.step_count, self.time, robots, op, oq, otw, gerr, self.grasp_error_max, aerr
         )
         return self._state
+
+    def _wheel_load(self, r: _Robot) -> np.ndarray:
+        """Normal force on each driven wheel of ``r`` at the last physics step [N]: the sum
+        over its contact points (``getContactPoints`` item 9). Zero is a wheel off the ground:
+        no traction, and the wheel's speed is then set by its torque alone."""
+        c = self._c
+        return np.array(
+            [sum(cp[9] for cp in c.getContactPoints(bodyA=r.body, linkIndexA=w)) for w in r.wheels]
+        )
+
+    def wheel_load_min(self) -> list[float]:
+        """Per robot, the smallest normal force on any of its driven wheels at the end of a
+        control period since the first step [N]; NaN before the first step or without wheels."""
+        return [r.wheel_load_min if np.isfinite(r.wheel_load_min) else math.nan for r in self.robots]
 
     def _grasp_wrench(self, r: _Robot) -> np.ndarray:
         """^{T_ic}F: wrench EE -> object in the grasp frame, about the grasp origin.

@@ -233,3 +233,35 @@ def test_bad_world_values_name_the_key(patch, key):
     d.update(patch)
     with pytest.raises(ValueError, match=key.replace('[', r'\[').replace(']', r'\]')):
         WorldConfig.from_dict(d)
+
+
+def test_wheel_load_is_the_ground_normal_force_and_zero_off_the_ground():
+    """``RobotState.wheel_load``: the normal force on each driven wheel [N]. At rest the wheels
+    and the casters together carry the robot's weight (m g, m from pinocchio: a force, not an
+    impulse per step); how it splits among four or more contacts is the solver's (statically
+    indeterminate). Lifted, a wheel carries 0 and ``wheel_load_min`` remembers it."""
+    # A free-flyer root, so that the platform's own mass counts (a fixed root merges it into
+    # the universe, which computeTotalMass leaves out).
+    model = pin.buildModelFromUrdf(str(urdf_file('robot', 'thesis_sim')), pin.JointModelFreeFlyer())
+    weight = pin.computeTotalMass(model) * G
+    d = {'robots': [{'base': [0.0, 0.0, 0.0], 'q_arm': [0.0, 0.6, -1.4, 0.8]}]}
+    with SimWorld(WorldConfig.from_dict(d)) as w:
+        assert math.isnan(w.wheel_load_min()[0])  # nothing measured before a step
+        q0 = w.state().robots[0].q.copy()
+        for _ in range(200):  # 0.4 s: settle on the ground, joints held by PD
+            r = w.state().robots[0]
+            w.set_command(0, ACTUATED_JOINTS, list(200.0 * (q0 - r.q) - 40.0 * r.dq))
+            s = w.step()
+        load = s.robots[0].wheel_load
+        assert load.shape == (2,) and np.all(load > 0.05 * weight), (load, weight)
+        body = w.robots[0].body
+        total = sum(cp[9] for cp in w._c.getContactPoints(bodyA=body))
+        assert abs(total - weight) < 0.01 * weight, (total, weight)
+        assert 0.0 < w.wheel_load_min()[0] <= min(load)  # the smallest since the first step
+        # Lifted 0.3 m: no wheel touches the ground.
+        p, q = w._c.getBasePositionAndOrientation(body)
+        w._c.resetBasePositionAndOrientation(body, [p[0], p[1], p[2] + 0.3], q)
+        w._c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        s = w.step()
+        assert np.all(s.robots[0].wheel_load == 0.0), s.robots[0].wheel_load
+        assert w.wheel_load_min() == [0.0]
