@@ -258,6 +258,54 @@ def test_realtime_sim_serves_commands_again_after_falling_behind(ros_env, ros_do
         assert missed < steps // 2, (i, missed, steps)
 
 
+@pytest.mark.parametrize('late', [1.0, None])
+def test_realtime_team_stop_gives_a_late_robot_its_start(ros_env, ros_domain_id, late):
+    """Real time, team stop on (100 periods, 0.5 s): mmr2's commands start ``late`` s after
+    mmr1's. A robot that has not commanded yet has TEAM_START_S (2 s) from the team's first
+    command, so a start 1 s late is no team stop, and the team stop still comes at 0.5 s once
+    it falls silent; a robot that never commands stops the team after the 2 s."""
+    from mmr_sim.sim_node import TEAM_START_S
+
+    t0: list[float] = []
+    silent_at: list[float] = []
+
+    def answer(i, k):
+        now = time.monotonic()
+        if i == 0:
+            t0[:] = t0 or [now]
+            return JOINTS, [0.0] * 6
+        if late is None or not t0 or now < t0[0] + late or silent_at:
+            return None
+        return JOINTS, [0.0] * 6
+
+    cmd = Commander(ros_domain_id, 2, answer=answer)
+    proc = start_sim(ros_env, 'mode:=realtime', 'team_stop_misses:=100')
+    try:
+        stopped = lambda: cmd.status is not None and cmd.status.stopped != ''  # noqa: E731
+        if late is None:
+            assert cmd.wait(stopped, 60.0), 'no team stop'
+            after = time.monotonic() - t0[0]
+        else:
+            assert cmd.wait(lambda: t0 and time.monotonic() > t0[0] + late + 1.5, 60.0)
+            assert not stopped(), cmd.status.stopped  # the late start was no team stop
+            assert cmd.status.missed_commands[1] > 0  # it did start late
+            silent_at.append(time.monotonic())
+            assert cmd.wait(stopped, 60.0), 'no team stop after mmr2 fell silent'
+            after = time.monotonic() - silent_at[0]
+        reason = cmd.status.stopped
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+    assert rc == 0, err
+    assert reason.startswith('team stop: mmr2 sent no command for'), reason
+    what = 'never commanding' if late is None else 'silent'
+    print(f'\nmmr2 {what}: team stop after {after:.2f} s')
+    if late is None:
+        assert after > 0.9 * TEAM_START_S, after  # not at 0.5 s: it had its start allowance
+    else:
+        assert reason.endswith('for 100 control periods in a row'), reason
+
+
 @pytest.mark.parametrize('rogue', ['second publisher', 'future step'])
 def test_a_second_command_source_stops_every_robot(ros_env, ros_domain_id, rogue):
     """Command authority (docs/safety.md): before, a second publisher that pre-published

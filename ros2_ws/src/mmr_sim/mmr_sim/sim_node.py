@@ -49,6 +49,10 @@ MODES = ('lockstep', 'realtime')
 COMMAND_AUTHORITY = 'command authority'
 #: The reason's prefix when a robot's silence stopped the team (``team_stop_misses``).
 TEAM_STOP = 'team stop'
+#: Team stop in real time: a robot that has not commanded yet has this long after the team's
+#: first command [s] (its controller may start a little after its partners': discovery, a busy
+#: machine; the hw node's ``TEAM_START_S``). Lockstep waits for every robot's command anyway.
+TEAM_START_S = 2.0
 
 
 class SimNode(Node):
@@ -89,6 +93,7 @@ class SimNode(Node):
         #: Control periods in a row without a command, per robot, once the team has commanded.
         self._missing = [0] * self.n
         self._commanded = False
+        self._ever = [False] * self.n  # per robot: has it commanded at all
         self._subs = [
             self.create_subscription(
                 JointEffortCommand,
@@ -187,12 +192,15 @@ class SimNode(Node):
         the team has commanded, stops every robot (docs/safety.md)."""
         if not missing:
             self._missing[i] = 0
-            self._commanded = True
+            self._commanded = self._ever[i] = True
             return
         if not self._commanded:
             return  # start-up: nobody commands before the coordinator starts the trajectory
         self._missing[i] += 1
-        if self.team_stop_misses and self._missing[i] >= self.team_stop_misses:
+        limit = self.team_stop_misses
+        if limit and self.mode == 'realtime' and not self._ever[i]:
+            limit = max(limit, math.ceil(TEAM_START_S / self.control_period))
+        if limit and self._missing[i] >= limit:
             self.safe_stop(
                 f'{TEAM_STOP}: {self.world.robot_names[i]} sent no command for '
                 f'{self._missing[i]} control periods in a row'

@@ -611,7 +611,9 @@ class SimWorld:
     def wheel_load_min(self) -> list[float]:
         """Per robot, the smallest normal force on any of its driven wheels at the end of a
         control period since the first step [N]; NaN before the first step or without wheels."""
-        return [r.wheel_load_min if np.isfinite(r.wheel_load_min) else math.nan for r in self.robots]
+        return [
+            r.wheel_load_min if np.isfinite(r.wheel_load_min) else math.nan for r in self.robots
+        ]
 
     def _grasp_wrench(self, r: _Robot) -> np.ndarray:
         """^{T_ic}F: wrench EE -> object in the grasp frame, about the grasp origin.
