@@ -27,7 +27,7 @@ from mmr_hw.errors import (
     SdkVersionError,
     TransportError,
 )
-from mmr_hw.transport import PORT_ERRORS, UrlPortHandler
+from mmr_hw.transport import PORT_ERRORS, SDK_LATENCY_MS, UrlPortHandler
 
 SUPPORTED_SDK = '3.7.'
 
@@ -104,6 +104,7 @@ class DynamixelBus:
         zero_rad,
         torque_per_amp: float,
         torque_limits,
+        latency_ms: float = SDK_LATENCY_MS,
     ) -> None:
         check_sdk_version()
         self.ids = [int(i) for i in ids]
@@ -131,7 +132,9 @@ class DynamixelBus:
                 f'arm_torque_limits={self.torque_limits.tolist()}: each must be in '
                 f'(0, {tmax:.3f}] N·m (Goal Torque 1023 · 4.5 mA · k_t)'
             )
-        self._port = UrlPortHandler(port)
+        if not latency_ms > 0.0:
+            raise ConfigError(f'dynamixel_latency={latency_ms}: must be > 0 [ms]')
+        self._port = UrlPortHandler(port, latency_ms)
         self._port.baudrate = int(baudrate)
         self._ph = PacketHandler(1.0)
         self._sync = GroupSyncWrite(self._port, self._ph, mx64.GOAL_TORQUE[0], mx64.GOAL_TORQUE[1])

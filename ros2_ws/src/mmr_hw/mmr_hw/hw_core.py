@@ -235,6 +235,7 @@ class _Robot:
             p['joint_offsets'],
             p['servo_torque_per_amp'],
             p['arm_torque_limits'],
+            p['dynamixel_latency'],
         )
         self.wheel_dir = np.asarray(p['wheel_directions'], dtype=float)
         self.rad_per_count = 2 * math.pi / (p['encoder_counts_per_rev'] * p['gear_ratio'])

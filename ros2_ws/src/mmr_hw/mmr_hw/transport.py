@@ -8,6 +8,7 @@ import termios
 
 import serial
 from dynamixel_sdk import PortHandler
+from dynamixel_sdk.port_handler import LATENCY_TIMER
 
 from mmr_hw.errors import TransportError
 
@@ -26,12 +27,29 @@ def open_port(url: str, baudrate: int, timeout: float | None = 0.0) -> serial.Se
         raise TransportError(f'cannot open serial port {url!r} at {baudrate} baud: {exc}') from exc
 
 
+#: The SDK's assumed USB-serial latency [ms] (its ``LATENCY_TIMER``, 16).
+SDK_LATENCY_MS = float(LATENCY_TIMER)
+
+
 class UrlPortHandler(PortHandler):
     """dynamixel-sdk PortHandler whose port is opened with ``serial.serial_for_url``.
 
     The SDK's own ``setupPort`` calls ``serial.Serial(port=...)``, which takes device paths
-    only; everything else (packet timeouts, byte times) is the SDK's.
+    only. The packet timeout is the SDK's formula, byte time × length + 2 × latency + 2 ms,
+    with the latency ``latency_ms`` (the hw parameter ``dynamixel_latency``; the SDK's 16 ms
+    by default) instead of its module constant: an adapter at FTDI latency_timer=1 can detect
+    a lost status packet sooner, an emulator on a busy host needs longer.
     """
+
+    def __init__(self, port_name: str, latency_ms: float = SDK_LATENCY_MS) -> None:
+        super().__init__(port_name)
+        if not latency_ms > 0.0:
+            raise ValueError(f'latency {latency_ms!r} ms: must be > 0')
+        self.latency_ms = float(latency_ms)
+
+    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK method name)
+        self.packet_start_time = self.getCurrentTime()
+        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
 
     def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK method name)
         if self.is_open:

@@ -32,6 +32,13 @@ def packets(raw: bytes) -> list[bytes]:
     return out
 
 
+#: The emulator answers from a thread of this process, beside the SDK's polling and, in the
+#: suite, beside whole graphs: on a loaded machine it can answer after the 34 ms that the SDK's
+#: 16 ms latency gives a status packet ("There is no status packet!", CI18). A servo on its
+#: bus answers within its return delay; this emulator is given the time (dynamixel_latency).
+EMULATOR_LATENCY_MS = 50.0
+
+
 @pytest.fixture
 def arm():
     emu = MX64Bus(IDS)
@@ -44,6 +51,7 @@ def arm():
             [math.pi] * 5,
             mx64.TORQUE_PER_AMP,
             [5.0] * 5,
+            EMULATOR_LATENCY_MS,
         )
         bus.open()
         yield bus, emu, dev
@@ -111,6 +119,19 @@ def test_unplugged_port_raises_transport_error(arm):
         for _ in range(3):
             bus.write_torques(np.zeros(5))
             bus.read_state()
+
+
+def test_the_packet_timeout_follows_the_latency():
+    """The SDK's formula, with the port's latency: byte time × length + 2 × latency + 2 ms."""
+    from mmr_hw.transport import SDK_LATENCY_MS, UrlPortHandler
+
+    for latency in (SDK_LATENCY_MS, 1.0, EMULATOR_LATENCY_MS):
+        port = UrlPortHandler('loop://', latency)
+        port.tx_time_per_byte = 0.01  # 1 Mbaud, 10 bits a byte [ms]
+        port.setPacketTimeout(40)
+        assert port.packet_timeout == pytest.approx(0.4 + 2.0 * latency + 2.0)
+    with pytest.raises(ConfigError, match='dynamixel_latency=0'):
+        DynamixelBus('loop://', 1_000_000, [1], [1], [0.0], 1.46, [1.0], 0.0)
 
 
 def test_bad_parameters_are_named():
