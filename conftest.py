@@ -13,9 +13,10 @@ run or torn down (its fixtures of every scope included), starting a subprocess (
 ``os.system``, ``os.fork``, ``os.posix_spawn``) or initialising an rclpy context fails it, naming
 what it started.
 
-``make test`` runs the suite in two pytest-xdist workers (``-n 2``), one per core: the
-whole-run graphs are latency-bound (each node takes about a fifth of a core), so two side by
-side take little longer than one. :func:`pytest_xdist_make_scheduler` keeps each file on one
+``make test`` runs the suite in two pytest-xdist workers (``-n 2``), one per core: in one
+process the second core idled much of the time (between a graph's lockstep round trips, in
+the single-threaded tests), 1707-1919 s of pytest from a fresh clone (CI14, CI17); two workers
+keep both cores busy (CI18: 1390 s). :func:`pytest_xdist_make_scheduler` keeps each file on one
 worker (its module fixtures run once) and the files that share a session run on the same one;
 :func:`pytest_collection_modifyitems` hands out the longest first, so both workers end together.
 """

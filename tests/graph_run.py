@@ -67,9 +67,7 @@ _rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), 'little'))
 
 def _domains() -> list[int]:
     spec = os.environ.get('MMR_TEST_DOMAINS', '').strip()
-    ids: list[int] = []
-    if not spec:
-        ids = list(range(1, 101))
+    ids: list[int] = [] if spec else list(range(1, 101))
     for part in spec.split(',') if spec else ():
         lo, _, hi = part.partition('-')
         ids.extend(range(int(lo), int(hi or lo) + 1))

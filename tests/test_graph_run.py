@@ -55,3 +55,22 @@ def test_the_ceiling_stops_a_run_that_progresses_forever():
     result = _Fake(['advancing', '1000'], graph_env(), stall_s=60.0, ceiling_s=2.0).wait()
     assert result.returncode != 0
     assert 'ceiling' in result.stderr
+
+
+def test_xdist_workers_draw_from_disjoint_shares_of_the_domain_pool(monkeypatch):
+    import graph_run
+
+    monkeypatch.setenv('MMR_TEST_DOMAINS', '200-209,230')
+    monkeypatch.delenv('PYTEST_XDIST_WORKER', raising=False)
+    assert graph_run._domains() == [*range(200, 210), 230]
+    shares = []
+    for k in range(2):
+        monkeypatch.setenv('PYTEST_XDIST_WORKER', f'gw{k}')
+        monkeypatch.setenv('PYTEST_XDIST_WORKER_COUNT', '2')
+        shares.append(graph_run._domains())
+        assert {graph_run.draw_domain() for _ in range(50)} <= set(shares[k])
+    assert shares == [[200, 202, 204, 206, 208, 230], [201, 203, 205, 207, 209]]
+    monkeypatch.setenv('MMR_TEST_DOMAINS', '200')
+    monkeypatch.setenv('PYTEST_XDIST_WORKER', 'gw1')
+    with pytest.raises(ValueError, match='fewer ids than the 2 workers'):
+        graph_run._domains()
