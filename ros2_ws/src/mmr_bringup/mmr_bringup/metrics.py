@@ -179,7 +179,7 @@ def summary_table(metrics: Mapping[str, Any]) -> str:
         ('grasp error max', metrics.get('grasp_error_max_m'), 1000.0, 'mm'),
         ('deadline misses', metrics.get('deadline_misses'), 1.0, ''),
         ('real-time factor', metrics.get('real_time_factor'), 1.0, 'x'),
-        ('wheel load min', min(loads.values(), default=None), 1.0, 'N'),
+        ('wheel load min', min((v for v in loads.values() if v == v), default=None), 1.0, 'N'),
     ]
     lines = []
     for label, value, scale, unit in rows:

@@ -40,6 +40,8 @@ FAULT_EXIT_CODE = 3
 #: ``Publisher.destroy`` while the live view, its reader, stopped beside it; eProsima/Fast-DDS
 #: #6193 is of this kind). The node's own last work (the hw node's safe stop, the recorder's
 #: bag) is done before its endpoints are destroyed, so such a node is ended, not waited for.
+#: The limit bounds that work too: a hw node ended during its safe stop leaves the servos to
+#: its guardian, which broadcasts torque off when the node's process ends (docs/safety.md).
 TEARDOWN_LIMIT_S = 5.0
 #: Exit code of a node whose work ended cleanly but whose teardown passed
 #: :data:`TEARDOWN_LIMIT_S` (its stacks are in its log): ``mmr run`` warns, and does not fail.
@@ -143,19 +145,20 @@ def spin_node(
         if rclpy.ok() and not _stopping:
             raise
     finally:
-        _teardown(node, prog, FAULT_EXIT_CODE if fault is not None else 0)
+        _teardown(node, prog, fault)
     if fault is not None:
         print(f'{prog}: fault: {fault}', file=sys.stderr, flush=True)
         sys.exit(FAULT_EXIT_CODE)
 
 
-def _teardown(node: Node, prog: str, code: int) -> None:
+def _teardown(node: Node, prog: str, fault: NodeFault | None) -> None:
     """``destroy_node`` and rclpy's shutdown, bounded by :data:`TEARDOWN_LIMIT_S`.
 
     Past the limit a watcher thread prints why with every thread's stack and ends the process
-    at once (``os._exit``): with :data:`TEARDOWN_EXIT_CODE`, or ``code`` if the node had failed
-    already. Should the stuck call hold the GIL, so that no Python thread runs, faulthandler's
-    C timer ends the process 2 s later with its stacks and exit code 1.
+    at once (``os._exit``) with :data:`TEARDOWN_EXIT_CODE`; a node that had failed already
+    prints its ``fault`` line last (what ``mmr run`` quotes) and keeps
+    :data:`FAULT_EXIT_CODE`. Should the stuck call hold the GIL, so that no Python thread runs,
+    faulthandler's C timer ends the process 2 s later with its stacks and exit code 1.
     """
     done = threading.Event()
 
@@ -170,7 +173,10 @@ def _teardown(node: Node, prog: str, code: int) -> None:
         )
         faulthandler.dump_traceback(all_threads=True)
         sys.stdout.flush()
-        os._exit(code or TEARDOWN_EXIT_CODE)
+        if fault is not None:
+            print(f'{prog}: fault: {fault}', file=sys.stderr, flush=True)
+            os._exit(FAULT_EXIT_CODE)
+        os._exit(TEARDOWN_EXIT_CODE)
 
     faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + 2.0, exit=True)
     threading.Thread(target=watch, name='teardown_limit', daemon=True).start()

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from mmr_ros.node_main import STACKS_SIGNAL, TEARDOWN_EXIT_CODE
+from mmr_ros.node_main import FAULT_EXIT_CODE, STACKS_SIGNAL, TEARDOWN_EXIT_CODE
 
 pytestmark = pytest.mark.system
 
@@ -73,9 +73,12 @@ class Stuck(rclpy.node.Node):
             time.sleep(60)  # stuck as the DDS deadlock is, with the GIL released
         super().destroy_node()
 
+def boom():
+    raise nm.NodeFault('boom')
+
 def make():
     node = Stuck('stuck_probe')
-    node.create_timer(0.05, lambda: None)
+    node.create_timer(0.05, boom if sys.argv[1] == 'fault' else (lambda: None))
     print('up', flush=True)
     return node
 
@@ -88,6 +91,7 @@ nm.spin_node(make, 'stuck_probe')
     [
         ('released', TEARDOWN_EXIT_CODE, 'teardown did not end within 0.5 s'),
         ('gil', 1, 'Timeout (0:00:02'),
+        ('fault', FAULT_EXIT_CODE, 'teardown did not end within 0.5 s'),
     ],
 )
 def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, code, says):
@@ -105,7 +109,8 @@ def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, co
             while 'up' not in log.read_text() and time.monotonic() < end:
                 assert proc.poll() is None, log.read_text()
                 time.sleep(0.05)
-            proc.send_signal(signal.SIGINT)
+            if how != 'fault':  # the fault ends the spin by itself
+                proc.send_signal(signal.SIGINT)
             assert proc.wait(timeout=30) == code, log.read_text()
         finally:
             if proc.poll() is None:
@@ -113,3 +118,5 @@ def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, co
     text = log.read_text()
     assert 'destroying' in text and says in text, text
     assert 'in destroy_node' in text, text  # where it was stuck
+    if how == 'fault':  # the node's own reason stays its last line (what mmr run quotes)
+        assert text.strip().splitlines()[-1] == 'stuck_probe: fault: boom', text
