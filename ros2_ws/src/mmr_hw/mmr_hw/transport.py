@@ -43,9 +43,7 @@ class UrlPortHandler(PortHandler):
 
     def __init__(self, port_name: str, latency_ms: float = SDK_LATENCY_MS) -> None:
         super().__init__(port_name)
-        if not latency_ms > 0.0:
-            raise ValueError(f'latency {latency_ms!r} ms: must be > 0')
-        self.latency_ms = float(latency_ms)
+        self.latency_ms = float(latency_ms)  # checked by its callers (DynamixelBus, hw_config)
 
     def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK method name)
         self.packet_start_time = self.getCurrentTime()
