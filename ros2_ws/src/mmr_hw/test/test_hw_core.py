@@ -272,15 +272,19 @@ def test_team_fault_stops_every_robot(two):
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
-def _command_mmr1_only(core, until: float) -> float | None:
+def _command_mmr1_only(core, until: float) -> tuple[float, float] | None:
     """Bus cycles at RATE with only mmr1 commanded, until ``until`` (monotonic) or a latched
-    fault; returns when the fault came (None: none)."""
+    fault; returns the time of the write that latched it and of the write before (None: no
+    fault). How many cycles fit in a time is the machine's (a benchmark figure); that the fault
+    comes at the first write past the limit is the core's."""
+    before = -math.inf
     while time.monotonic() < until:
         now = time.monotonic()
         assert core.set_command(0, JOINTS, TAU, now)
         core.write(now)
         if core.fault:
-            return now
+            return now, before
+        before = now
         core.read(time.monotonic())
         time.sleep(1.0 / RATE)
     return None
@@ -307,9 +311,13 @@ def test_a_robot_never_commanded_stops_the_team_after_the_start_allowance(two):
 
     core = two.core
     t0 = time.monotonic()
-    t_fault = _command_mmr1_only(core, t0 + TEAM_START_S + 3.0)
-    assert t_fault is not None, 'no team stop'
-    assert TEAM_START_S < t_fault - t0 <= TEAM_START_S + 0.5
+    fault = _command_mmr1_only(core, t0 + TEAM_START_S + 3.0)
+    assert fault is not None, 'no team stop'
+    t_fault, t_before = fault
+    # The first write past the allowance latches it. It counts from the team's first command,
+    # mmr1's in the helper's first cycle, just after t0.
+    assert t_before - t0 <= TEAM_START_S + 0.1
+    assert TEAM_START_S < t_fault - t0
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
@@ -322,9 +330,12 @@ def test_a_silent_robot_stops_the_team(two):
     limit = two.cfg.robots[1]['team_stop_timeout']
     assert limit == 0.5  # the default
     t_last = core.robots[1].cmd_time  # mmr2's last accepted command
-    t_fault = _command_mmr1_only(core, t_last + 3.0)  # mmr1 still commanded
-    assert t_fault is not None, 'no team stop'
-    assert limit < t_fault - t_last <= limit + 3.0 / RATE
+    fault = _command_mmr1_only(core, t_last + 3.0)  # mmr1 still commanded
+    assert fault is not None, 'no team stop'
+    t_fault, t_before = fault
+    # The first write past the limit latches it (CI20 took 0.53 s there, a loaded machine's
+    # slow cycles, not a late fault).
+    assert t_before - t_last <= limit < t_fault - t_last
     status = core.status(time.monotonic())
     assert status.fault_robot == 'mmr2'
     assert core.fault.startswith('team stop: no effort command for 0.5')
