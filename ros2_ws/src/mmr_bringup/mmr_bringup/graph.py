@@ -145,7 +145,11 @@ def _scales(truth: Mapping[str, Any], kind: str, robot: str) -> list[float]:
 
 def placements(scenario: Scenario) -> list[Placement]:
     """Every robot's start (platform pose, arm angles) for the scenario: the one solve."""
-    headings = start_headings(scenario.trajectory(), [r.heading for r in scenario.robots])
+    headings = start_headings(
+        scenario.trajectory(),
+        [r.heading for r in scenario.robots],
+        [r.grasp for r in scenario.robots],
+    )
     return start_placements(
         scenario.params,
         scenario.object_start_pose(),

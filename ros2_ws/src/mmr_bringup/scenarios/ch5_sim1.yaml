@@ -2,7 +2,7 @@
 # rotation about z; lambda_Id = [5, 0, 0]. The Ch. 5 law (vdc_lyapunov) comes with its own
 # issue; until then the scenario runs with the laws available. Duration 20 s CHOSEN.
 name: ch5_sim1
-description: Ch. 5 simulation 1, x-y translation with 3*pi/2 rotation (not yet stable with vdc, docs/control.md)
+description: Ch. 5 simulation 1, x-y translation with 3*pi/2 rotation
 thesis: Ch. 5.5, Figs. 5.5-5.8
 params: thesis_sim
 law: vdc

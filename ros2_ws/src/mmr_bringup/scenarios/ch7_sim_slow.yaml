@@ -15,8 +15,11 @@ control_period: 0.002
 duration: 12.0
 robots:
   # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y (as ch7_sim).
-  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966]}
-  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966]}
+  # heading: both platforms backing along the object's own start of travel, as the Ch. 7
+  # figures of docs/laws.md were measured (the default now backs each along its own hand's,
+  # 27 degrees either side of this for the object's start of yaw; not measured on the Ch. 7 laws).
+  - {name: mmr1, grasp: [0.0, -0.5, 0.0, 0.0, 0.0, 1.5707963267948966], heading: -1.5607964934607301}
+  - {name: mmr2, grasp: [0.0, 0.5, 0.0, 0.0, 0.0, -1.5707963267948966], heading: -1.5607964934607301}
 trajectory: {type: velocity_ch7, start: [2.0, 0.5, 1.0, 0.0], duration: 12.0, scale: 0.1, yaw_scale: 0.1, ramp: 2.0}
 internal_force: {lambda_d: [5.0, 0.0, 0.0]}
 workspace: {x: [0.0, 5.0], y: [-1.0, 12.0], z: [0.5, 1.5]}

@@ -39,28 +39,51 @@ class Placement:
     q_arm_guess: tuple[float, ...]  # where the solver started [rad]
 
 
-def travel_heading(trajectory: ObjectTrajectory) -> float:
-    """Direction [rad] in which the object starts to move (world xy), 0 if it does not."""
+def travel_heading(trajectory: ObjectTrajectory, point: Sequence[float] = (0.0, 0.0)) -> float:
+    """Direction [rad] in which a point fixed to the object starts to move (world xy), 0 if it
+    does not: the object's origin by default, else ``point`` = (x, y) in the object frame [m].
+
+    The point moves at v + β̇ ẑ × (R_z(β) p): the object's travel plus its rotation about its
+    origin, so with the object turning each grasp point starts its own way.
+    """
     # The first instant with a measurable velocity (point-to-point starts at rest).
+    px, py = (float(c) for c in point[:2])
     for t in (1e-3, 1e-2, 0.1, 0.5, 1.0):
-        v = trajectory.sample(min(t, trajectory.duration)).dx[:2]
+        s = trajectory.sample(min(t, trajectory.duration))
+        c, sn = math.cos(s.x[3]), math.sin(s.x[3])
+        rx, ry = c * px - sn * py, sn * px + c * py  # R_z(β) p in the world
+        v = (s.dx[0] - s.dx[3] * ry, s.dx[1] + s.dx[3] * rx)
         if math.hypot(*v) > 1e-9:
             return math.atan2(v[1], v[0])
     return 0.0
 
 
-def start_headings(trajectory: ObjectTrajectory, headings: Sequence[float | None]) -> list[float]:
-    """Each robot's platform heading at the start [rad]: given, or backing along the travel.
+def start_headings(
+    trajectory: ObjectTrajectory,
+    headings: Sequence[float | None],
+    grasps: Sequence[Sequence[float]] | None = None,
+) -> list[float]:
+    """Each robot's platform heading at the start [rad]: given, or backing along the travel of
+    its own hand.
 
     The arm stands at d behind the driven axle (docs/models.md). With the grasp held, the
     platform's heading is the one motion the grasp does not fix, and it behaves like the heading
     of a unicycle steered by an off-axle point: stable when that point leads the motion, unstable
-    when it trails. Behind the axle it leads when the platform reverses, so by default the
-    platforms face away from the travel direction and back along it.
+    when it trails. Behind the axle it leads when the platform reverses, so by default each
+    platform faces away from the direction its hand starts to move in (:func:`travel_heading`
+    of its grasp point, ``grasps[i][:2]`` in the object frame) and backs along it. For an object
+    that starts without turning every hand moves as the object does; for one that turns, the
+    object's own travel would leave some platform trailing (ch5_sim1: one robot 133° off).
     """
-    default = travel_heading(trajectory) + math.pi
-    default = math.atan2(math.sin(default), math.cos(default))
-    return [default if h is None else float(h) for h in headings]
+    if grasps is None:
+        grasps = [(0.0, 0.0)] * len(headings)
+    out = []
+    for h, g in zip(headings, grasps, strict=True):
+        if h is None:
+            h = travel_heading(trajectory, g[:2]) + math.pi
+            h = math.atan2(math.sin(h), math.cos(h))
+        out.append(float(h))
+    return out
 
 
 def start_placements(
