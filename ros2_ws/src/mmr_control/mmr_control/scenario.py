@@ -89,8 +89,9 @@ class ScenarioRobot:
         ^oT_ic: the grasp frame {T_ic} in the object frame {O}, x y z [m] roll pitch yaw [rad].
         The grasp frame's x axis is the approach direction of the hand (docs/models.md).
     heading : float or None
-        Platform heading φ [rad] in the world at the start; None: the direction of travel of
-        the trajectory's start (a nonholonomic platform drives along its heading).
+        Platform heading φ [rad] in the world at the start; None: facing away from the
+        direction the robot's hand starts to move in, to back along it
+        (:func:`mmr_control.placement.start_headings`).
     """
 
     name: str
