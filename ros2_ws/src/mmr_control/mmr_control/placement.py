@@ -2,11 +2,11 @@
 """Where each robot stands at the start of a run: the one owner of the start placement.
 
 Given the object's start pose and every robot's grasp ^oT_ic, each platform's heading is chosen
-(given, or backing along the direction of travel) and the grasp is solved for the platform pose
-and the arm angles (:meth:`mmr_control.model.MMRModel.solve_grasp_configuration`). The run's
-bringup calls this once; the sim is given the solved placement in its world file and the
-hardware node the platform poses as its ``<robot>.initial_pose``, so sim and lab start from the
-same numbers. No rclpy.
+(given, or backing along its own hand's start of travel) and the grasp is solved for the
+platform pose and the arm angles (:meth:`mmr_control.model.MMRModel.solve_grasp_configuration`).
+The run's bringup calls this once; the sim is given the solved placement in its world file and
+the hardware node the platform poses as its ``<robot>.initial_pose``, so sim and lab start from
+the same numbers. No rclpy.
 """
 
 from __future__ import annotations
