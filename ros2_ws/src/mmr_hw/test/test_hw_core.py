@@ -28,6 +28,10 @@ RATE = 100.0  # [Hz] control rate of these tests
 POSE0 = [1.0, 2.0, 0.5]  # [m, m, rad] initial_pose of mmr1
 
 
+#: ``dynamixel_latency`` for the in-process emulators (test_devices.py says why) [ms].
+EMULATOR_LATENCY_MS = 50.0
+
+
 class Rig:
     """Emulated devices of ``names`` (one host radio for every board, a bus per robot) and a
     core over them, configured and activated."""
@@ -47,6 +51,9 @@ class Rig:
             'servo_directions': DIRS,
             'board_watchdog': 0.3,
             'mmr1.initial_pose': POSE0,
+            # The emulators answer from threads of this process: on a loaded machine later than
+            # the SDK's 16 ms latency allows (CI22: "no status packet" at the start-up ping).
+            'dynamixel_latency': EMULATOR_LATENCY_MS,
             **params,
         }
         for n in names:
