@@ -35,6 +35,7 @@ import yaml
 from mmr_description import ACTUATED_JOINTS
 from mmr_hw import mx64
 from mmr_hw.errors import ConfigError
+from mmr_hw.transport import SDK_LATENCY_MS
 
 __all__ = [
     'NODE_PARAMS',
@@ -54,7 +55,7 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
     (
         'dynamixel_latency',
         'float',
-        16.0,
+        SDK_LATENCY_MS,
         'USB-serial latency in the status packet timeout (2x it + bytes + 2 ms) [ms]',
     ),
     ('servo_ids', 'list[int]', [1, 2, 3, 4], 'MX-64T ids of joint_1..joint_m [-]'),

@@ -12,7 +12,7 @@ from mmr_hw import mx64
 from mmr_hw.base_link import BaseLink
 from mmr_hw.dynamixel_bus import DynamixelBus, check_sdk_version
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
-from mmr_hw.emulators.mx64_bus import MX64Bus, Servo
+from mmr_hw.emulators.mx64_bus import HOST_LATENCY_MS, MX64Bus, Servo
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_hw.errors import ConfigError, DynamixelCommError, TransportError
 from mmr_hw.transport import open_port
@@ -32,13 +32,6 @@ def packets(raw: bytes) -> list[bytes]:
     return out
 
 
-#: The emulator answers from a thread of this process, beside the SDK's polling and, in the
-#: suite, beside whole graphs: on a loaded machine it can answer after the 34 ms that the SDK's
-#: 16 ms latency gives a status packet ("There is no status packet!", CI18). A servo on its
-#: bus answers within its return delay; this emulator is given the time (dynamixel_latency).
-EMULATOR_LATENCY_MS = 50.0
-
-
 @pytest.fixture
 def arm():
     emu = MX64Bus(IDS)
@@ -51,7 +44,7 @@ def arm():
             [math.pi] * 5,
             mx64.TORQUE_PER_AMP,
             [5.0] * 5,
-            EMULATOR_LATENCY_MS,
+            HOST_LATENCY_MS,
         )
         bus.open()
         yield bus, emu, dev
@@ -125,7 +118,7 @@ def test_the_packet_timeout_follows_the_latency():
     """The SDK's formula, with the port's latency: byte time × length + 2 × latency + 2 ms."""
     from mmr_hw.transport import SDK_LATENCY_MS, UrlPortHandler
 
-    for latency in (SDK_LATENCY_MS, 1.0, EMULATOR_LATENCY_MS):
+    for latency in (SDK_LATENCY_MS, 1.0, HOST_LATENCY_MS):
         port = UrlPortHandler('loop://', latency)
         port.tx_time_per_byte = 0.01  # 1 Mbaud, 10 bits a byte [ms]
         port.setPacketTimeout(40)

@@ -14,7 +14,7 @@ import pytest
 from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
-from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.mx64_bus import HOST_LATENCY_MS, MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_hw.hw_config import resolve
 from mmr_hw.hw_core import HardwareCore
@@ -26,10 +26,6 @@ JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_
 TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]  # [N.m]
 RATE = 100.0  # [Hz] control rate of these tests
 POSE0 = [1.0, 2.0, 0.5]  # [m, m, rad] initial_pose of mmr1
-
-
-#: ``dynamixel_latency`` for the in-process emulators (test_devices.py says why) [ms].
-EMULATOR_LATENCY_MS = 50.0
 
 
 class Rig:
@@ -51,9 +47,7 @@ class Rig:
             'servo_directions': DIRS,
             'board_watchdog': 0.3,
             'mmr1.initial_pose': POSE0,
-            # The emulators answer from threads of this process: on a loaded machine later than
-            # the SDK's 16 ms latency allows (CI22: "no status packet" at the start-up ping).
-            'dynamixel_latency': EMULATOR_LATENCY_MS,
+            'dynamixel_latency': HOST_LATENCY_MS,  # the emulators answer from this process
             **params,
         }
         for n in names:

@@ -25,6 +25,13 @@ import numpy as np
 from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
 
+#: ``dynamixel_latency`` for a host that talks to this emulator from the same process [ms]: it
+#: answers from a Python thread beside the SDK's polling and, in the suite, beside whole graphs,
+#: so on a loaded machine later than the 34 ms the SDK's 16 ms latency allows a status packet
+#: ("There is no status packet!", CI18, CI22). A servo on a real bus answers within its return
+#: delay.
+HOST_LATENCY_MS = 50.0
+
 
 class Servo:
     def __init__(
