@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from mmr_control.grasp import Grasp, object_regressor
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
+from mmr_control.spatial import cross
 from mmr_control.trajectory import TrajectorySample
 
 __all__ = [
@@ -224,7 +225,7 @@ class ObjectController:
         w_d = Rt @ wd_world
         V_d = np.concatenate([v_d, w_d])
         dV_d = np.concatenate(
-            [Rt @ desired.ddx[:3] - np.cross(w, v_d), Rt @ dwd_world - np.cross(w, w_d)]
+            [Rt @ desired.ddx[:3] - cross(w, v_d), Rt @ dwd_world - cross(w, w_d)]
         )
         # (4.15) e_o in {O} and its exact rate: d/dt R^T(p_d - p) = R^T ṗ_d - v - ω × e_p, and
         # with R_e = R^T R_d, Ṙ_e = [w_d - w]× R_e, so d/dt log(R_e) = Jlog3(R_e) R_e^T (w_d - w).
@@ -232,9 +233,7 @@ class ObjectController:
         R_e = Rt @ Rd
         e_r = pin.log3(R_e)
         self.e_o = np.concatenate([e_p, e_r])
-        de_o = np.concatenate(
-            [v_d - V_o[:3] - np.cross(w, e_p), pin.Jlog3(R_e) @ R_e.T @ (w_d - w)]
-        )
+        de_o = np.concatenate([v_d - V_o[:3] - cross(w, e_p), pin.Jlog3(R_e) @ R_e.T @ (w_d - w)])
         V_r = V_d + g.K_lambda * self.e_o  # (4.15), typo corrected
         dV_r = dV_d + g.K_lambda * de_o
         # (4.17) internal-force filters.

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mmr_control.spatial import skew
+from mmr_control.spatial import cross, skew
 
 #: Gravity "reaction" vector 𝔤 in the inertial frame [m/s²] (thesis: 𝔤 = [0, 0, 9.81]ᵀ, z up).
 GRAVITY = np.array([0.0, 0.0, 9.81])
@@ -262,7 +262,7 @@ class RigidBodyParams:
     def gravity_wrench(self, g_body: np.ndarray) -> np.ndarray:
         """``G_B`` (6,) of (2.32): ``[m ^B g; m S(c) ^B g]``, ``^B g = ^B R_I 𝔤`` (3,) [m/s²]."""
         g = np.asarray(g_body, dtype=float)
-        return np.concatenate([self.mass * g, np.cross(self.first_moment, g)])
+        return np.concatenate([self.mass * g, cross(self.first_moment, g)])
 
 
 _NUMERIC_FIELDS = ('mass', 'mcx', 'mcy', 'mcz', 'ixx', 'ixy', 'ixz', 'iyy', 'iyz', 'izz')

@@ -24,6 +24,15 @@ readable reference the fast code is tested against.
 import numpy as np
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` (3,) of two 3-vectors: the floating-point operations of ``np.cross`` in the
+    same order, so the same bits (tested), at about 1 µs where ``np.cross``, general over axes
+    and broadcasting, takes 25 µs; the control periods call it for single vectors."""
+    a0, a1, a2 = np.asarray(a, dtype=float).tolist()
+    b0, b1, b2 = np.asarray(b, dtype=float).tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def skew(v: np.ndarray) -> np.ndarray:
     """Skew-symmetric matrix ``S(v)`` with ``S(v) x = v × x`` (2.26).
 

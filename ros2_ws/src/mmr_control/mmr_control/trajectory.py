@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mmr_control.rotations import rot_z
+from mmr_control.spatial import cross
 
 __all__ = [
     'TrajectorySample',
@@ -91,7 +92,7 @@ class TrajectorySample:
         rt = self.rotation.T
         v_b = rt @ self.dx[:3]
         w_b = np.array([0.0, 0.0, self.dx[3]])
-        return np.concatenate([rt @ self.ddx[:3] - np.cross(w_b, v_b), [0.0, 0.0, self.ddx[3]]])
+        return np.concatenate([rt @ self.ddx[:3] - cross(w_b, v_b), [0.0, 0.0, self.ddx[3]]])
 
 
 class ObjectTrajectory(ABC):

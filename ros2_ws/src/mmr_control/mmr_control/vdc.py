@@ -31,7 +31,7 @@ import numpy as np
 
 from mmr_control.actuator import actuator_regressor
 from mmr_control.rigid_body import GRAVITY, RegressorBatch, RigidBodyParams
-from mmr_control.spatial import skew
+from mmr_control.spatial import cross, skew
 
 
 @dataclass(frozen=True)
@@ -641,7 +641,7 @@ def wheel_map_from_geometry(
         c = positions[k] - np.array([0.0, 0.0, radii[k]])
         A[2 * k] = [1.0, 0.0, -c[1]]
         A[2 * k + 1] = [0.0, 1.0, c[0]]
-        B[2 * k : 2 * k + 2, k] = np.cross(axes[k], c - positions[k])[:2]
+        B[2 * k : 2 * k + 2, k] = cross(axes[k], c - positions[k])[:2]
     X, *_ = np.linalg.lstsq(A, -B, rcond=None)
     if np.abs(A @ X + B).max() > 1e-9 or np.linalg.matrix_rank(X) < 2:
         raise ValueError(

@@ -6,6 +6,7 @@ import pinocchio as pin
 import pytest
 
 from mmr_control.spatial import (
+    cross,
     force_cross,
     motion_cross,
     skew,
@@ -22,6 +23,19 @@ TOL = 1e-12  # exact algebra, round-off only
 @pytest.fixture
 def rng():
     return np.random.default_rng(20260301)
+
+
+def test_cross_is_np_cross_to_the_bit(rng):
+    # The same operations as np.cross in the same order: equal, not close (the control
+    # periods use it where np.cross was, and their results must not move).
+    for _ in range(2000):
+        a = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
+        b = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
+        assert np.array_equal(cross(a, b), np.cross(a, b))
+    assert np.array_equal(cross([1, 0, 0], (0, 1, 0)), [0.0, 0.0, 1.0])  # sequences too
+    # and pinocchio's cross (independent truth)
+    a, b = rng.normal(size=3), rng.normal(size=3)
+    np.testing.assert_allclose(cross(a, b), pin.skew(a) @ b, rtol=0, atol=TOL)
 
 
 def _random_se3(rng):

@@ -15,6 +15,7 @@ __all__ = [
     'set_time_ns',
     'pose_to_se3',
     'se3_to_pose',
+    'pq_to_pose',
     'twist_to_array',
     'array_to_twist',
     'array_to_accel',
@@ -50,9 +51,16 @@ def pose_to_se3(pose) -> pin.SE3:
 
 def se3_to_pose(M: pin.SE3, pose) -> None:
     q = pin.Quaternion(M.rotation)
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in M.translation)
-    pose.orientation.x, pose.orientation.y = float(q.x), float(q.y)
-    pose.orientation.z, pose.orientation.w = float(q.z), float(q.w)
+    pq_to_pose(M.translation, (q.x, q.y, q.z, q.w), pose)
+
+
+# The setters below take the floats of one ``tolist()`` (the values ``float(x)`` gives, without
+# a generator per field: they run for every message of every control period).
+def pq_to_pose(p, q, pose) -> None:
+    """A geometry_msgs Pose from a position (3,) [m] and a quaternion (x, y, z, w)."""
+    pos, o = pose.position, pose.orientation
+    pos.x, pos.y, pos.z = np.asarray(p, dtype=float).tolist()
+    o.x, o.y, o.z, o.w = np.asarray(q, dtype=float).tolist()
 
 
 def twist_to_array(tw) -> np.ndarray:
@@ -63,8 +71,9 @@ def twist_to_array(tw) -> np.ndarray:
 
 
 def array_to_twist(v: np.ndarray, tw) -> None:
-    tw.linear.x, tw.linear.y, tw.linear.z = (float(x) for x in v[:3])
-    tw.angular.x, tw.angular.y, tw.angular.z = (float(x) for x in v[3:])
+    """(6,) [linear; angular] → geometry_msgs Twist/Accel."""
+    lin, ang = tw.linear, tw.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = np.asarray(v, dtype=float).tolist()
 
 
 array_to_accel = array_to_twist
@@ -76,8 +85,9 @@ def wrench_to_array(w) -> np.ndarray:
 
 
 def array_to_wrench(f: np.ndarray, w) -> None:
-    w.force.x, w.force.y, w.force.z = (float(x) for x in f[:3])
-    w.torque.x, w.torque.y, w.torque.z = (float(x) for x in f[3:])
+    """(6,) [force; torque] → geometry_msgs Wrench."""
+    force, torque = w.force, w.torque
+    force.x, force.y, force.z, torque.x, torque.y, torque.z = np.asarray(f, dtype=float).tolist()
 
 
 def yaw_of_quaternion(o) -> float:

@@ -34,7 +34,7 @@ from mmr_control.node_config import VALIDATORS
 from mmr_description import BASE_LINK, GRASP_FRAME, OBJECT_LINK, WORLD_FRAME
 from mmr_msgs.msg import JointEffortCommand, ObjectState, SimStatus
 from mmr_ros import qos
-from mmr_ros.conversions import set_time_ns
+from mmr_ros.conversions import array_to_twist, pq_to_pose, set_time_ns
 from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
 from mmr_ros.executor import LeanExecutor
 from mmr_ros.node_main import spin_node
@@ -376,8 +376,8 @@ class SimNode(Node):
             self._pub_js[i].publish(js)
             od = self._msg_odom[i]
             od.header.stamp = stamp
-            _set_pose(od.pose.pose, r.base_position, r.base_orientation)
-            _set_twist(od.twist.twist, r.base_twist)
+            pq_to_pose(r.base_position, r.base_orientation, od.pose.pose)
+            array_to_twist(r.base_twist, od.twist.twist)
             self._pub_odom[i].publish(od)
             w = self._msg_wrench[i]
             w.header.stamp = stamp
@@ -395,8 +395,8 @@ class SimNode(Node):
         if s.object_position is not None:
             o = self._msg_obj
             o.header.stamp = stamp
-            _set_pose(o.pose, s.object_position, s.object_orientation)
-            _set_twist(o.twist, s.object_twist)
+            pq_to_pose(s.object_position, s.object_orientation, o.pose)
+            array_to_twist(s.object_twist, o.twist)
             self._pub_obj.publish(o)
 
     def _publish_truth(self, s: WorldState, stamp) -> None:
@@ -460,19 +460,6 @@ def _stamp(t: float):
     stamp = Time()
     set_time_ns(stamp, round(t * 1e9))
     return stamp
-
-
-def _set_pose(pose, p, q) -> None:
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in p)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = (
-        float(v) for v in q
-    )
-
-
-def _set_twist(tw, v) -> None:
-    tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z = (
-        float(x) for x in v
-    )
 
 
 def main(args: list[str] | None = None) -> None:

@@ -74,6 +74,7 @@ from mmr_control.linalg import solve
 from mmr_control.model import MMRModel
 from mmr_control.object_control import ContactReferences, ObjectControlGains, ObjectController
 from mmr_control.rigid_body import GRAVITY, RigidBodyParams
+from mmr_control.spatial import cross
 
 __all__ = [
     'VARIANTS',
@@ -269,7 +270,7 @@ class SlidingModeRobotController(GraspLaw):
         V_d = ref.twist_desired
         w = V[3:]
         de_neg = np.concatenate(
-            [V_d[:3] - V[:3] - np.cross(w, e_p), pin.Jlog3(R_e) @ R_e.T @ (V_d[3:] - w)]
+            [V_d[:3] - V[:3] - cross(w, e_p), pin.Jlog3(R_e) @ R_e.T @ (V_d[3:] - w)]
         )
         V_r = V_d + self.K_p * e_neg  # (7.22)
         dV_r = ref.twist_desired_dot + self.K_p * de_neg
