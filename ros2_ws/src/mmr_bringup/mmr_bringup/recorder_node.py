@@ -28,7 +28,13 @@ from mmr_bringup.recorder import (
     TopicRecord,
 )
 from mmr_bringup.topic_mirror import TopicMirrorNode
-from mmr_ros.node_main import spin_node
+from mmr_ros.node_main import spin, spin_node
+
+#: The recorder's default batch: 10 ms of messages per wake-up (5 periods of a 500 Hz run;
+#: every queue holds ``qos_depth`` = 100). Larger batches than MAX_BATCH_PERIOD could overrun
+#: those queues at the rates of the graph.
+DEFAULT_BATCH_PERIOD = 0.01
+MAX_BATCH_PERIOD = 0.05
 
 
 class RecorderNode(TopicMirrorNode):
@@ -52,6 +58,11 @@ class RecorderNode(TopicMirrorNode):
                     'bounds what a SIGKILL loses',
                 ),
                 'qos_depth': (100, 'KEEP_LAST depth of every recorder subscription [messages]'),
+                'batch_period': (
+                    DEFAULT_BATCH_PERIOD,
+                    'messages are taken in batches, at most one wake-up this often [s] (a '
+                    'recorder off the control loop costs the loop less CPU); 0: each on arrival',
+                ),
             },
         )
         p = self.params
@@ -68,6 +79,12 @@ class RecorderNode(TopicMirrorNode):
                 raise ValueError(f'parameter {name}={p[name]!r}: must be a positive integer')
         if not isinstance(p['flush_period'], float | int) or not p['flush_period'] > 0:
             raise ValueError(f'parameter flush_period={p["flush_period"]!r}: must be > 0 [s]')
+        bp = p['batch_period']
+        if not isinstance(bp, float | int) or not 0 <= bp <= MAX_BATCH_PERIOD:
+            raise ValueError(
+                f'parameter batch_period={bp!r}: must be in [0, {MAX_BATCH_PERIOD:g}] [s]'
+            )
+        self.batch_period = float(bp)
         if Path(output).exists():
             raise ValueError(f'parameter output={output!r}: exists already, choose a new path')
         try:
@@ -130,7 +147,7 @@ class RecorderNode(TopicMirrorNode):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run mmr_bringup recorder``."""
-    spin_node(RecorderNode, 'recorder', args)
+    spin_node(RecorderNode, 'recorder', args, run=lambda node: spin(node, node.batch_period))
 
 
 if __name__ == '__main__':

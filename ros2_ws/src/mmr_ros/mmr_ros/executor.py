@@ -17,6 +17,11 @@ would: the same takes, the same service responses, the same futures. Callback gr
 consulted: one thread runs every callback, so no two ever overlap (as in rclpy's
 single-threaded executor). Coroutine callbacks run as rclpy's ``Task``.
 
+With ``batch_period`` > 0 (a node off the control loop: the recorder) it waits at most once per
+``batch_period`` and then takes **every** queued message of each ready subscription, oldest
+first, not one: one wake-up for many messages. Messages wait up to that long (their queues must
+hold that many), services answer up to that late.
+
 It uses rclpy's wait-set binding (``rclpy.impl.implementation_singleton``), an internal API
 of rclpy; ``tests`` in mmr_ros pin its behaviour (subscriptions, timers, services, clients,
 parameters, waking on new entities, shutdown).
@@ -25,6 +30,7 @@ parameters, waking on new entities, shutdown).
 from __future__ import annotations
 
 import inspect
+import time
 from contextlib import ExitStack
 
 from rclpy.exceptions import InvalidHandle
@@ -111,9 +117,17 @@ class _Plan:
 class LeanExecutor(Executor):
     """Single-threaded executor that keeps its wait set between waits (see the module doc)."""
 
-    def __init__(self, *, context=None) -> None:
+    #: Messages taken from one subscription in one wake-up at most, with ``batch_period``
+    #: (a publisher faster than the takes cannot hold the executor on one subscription).
+    BATCH_TAKES = 1000
+
+    def __init__(self, *, context=None, batch_period: float = 0.0) -> None:
+        if not batch_period >= 0.0:
+            raise ValueError(f'batch_period must be >= 0 [s], got {batch_period!r}')
         super().__init__(context=context)
         self._plan: _Plan | None = None
+        self._batch_ns = int(batch_period * 1e9)
+        self._woke_ns: int | None = None
 
     # --- the public spinning API (rclpy's Executor calls these) --------------------------------
     def spin_once(self, timeout_sec: float | None = None) -> None:
@@ -143,6 +157,11 @@ class LeanExecutor(Executor):
         if isinstance(timeout_sec, TimeoutObject):
             timeout_sec = timeout_sec.timeout
         timeout_ns = timeout_sec_to_nsec(timeout_sec)
+        if self._batch_ns and self._woke_ns is not None:
+            rest = self._woke_ns + self._batch_ns - time.monotonic_ns()
+            if rest > 0:
+                time.sleep(rest * 1e-9)
+                timeout_ns = -1 if timeout_ns < 0 else max(0, timeout_ns - rest)
         try:
             if self._plan is None:
                 self._plan = _Plan(self)
@@ -152,6 +171,7 @@ class LeanExecutor(Executor):
         except InvalidHandle:
             self._drop_plan()
             return
+        self._woke_ns = time.monotonic_ns()
         if self._is_shutdown:
             return
         if not self._context.ok():
@@ -205,14 +225,15 @@ class LeanExecutor(Executor):
         self._call(tmr.callback)
 
     def _subscription(self, sub) -> None:
-        with sub.handle:
-            info = sub.handle.take_message(sub.msg_type, sub.raw)
-        if info is None:
-            return
-        if sub._callback_type is sub.CallbackType.MessageOnly:
-            self._call(sub.callback, info[0])
-        else:
-            self._call(sub.callback, *info)
+        for _ in range(self.BATCH_TAKES if self._batch_ns else 1):
+            with sub.handle:
+                info = sub.handle.take_message(sub.msg_type, sub.raw)
+            if info is None:
+                return
+            if sub._callback_type is sub.CallbackType.MessageOnly:
+                self._call(sub.callback, info[0])
+            else:
+                self._call(sub.callback, *info)
 
     def _service(self, srv) -> None:
         with srv.handle:

@@ -94,9 +94,10 @@ def watch_parent(period: float = 1.0) -> threading.Thread | None:
     return t
 
 
-def spin(node: Node) -> None:
-    """Spin ``node`` on a :class:`~mmr_ros.executor.LeanExecutor` until shutdown."""
-    executor = LeanExecutor(context=node.context)
+def spin(node: Node, batch_period: float = 0.0) -> None:
+    """Spin ``node`` on a :class:`~mmr_ros.executor.LeanExecutor` until shutdown (with its
+    ``batch_period`` [s])."""
+    executor = LeanExecutor(context=node.context, batch_period=batch_period)
     executor.add_node(node)
     try:
         executor.spin()

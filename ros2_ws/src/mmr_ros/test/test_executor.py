@@ -171,3 +171,41 @@ def test_spin_returns_on_context_shutdown_from_another_thread(graph):
     assert not done.is_set()  # blocked in its wait, not returned early
     rclpy.shutdown(context=ctx)
     assert done.wait(10.0), 'spin() did not return after the context shut down'
+
+
+@pytest.mark.parametrize(('batch_period', 'wake_ups'), [(0.0, 30), (0.05, 1)])
+def test_batch_period_takes_every_queued_message_in_one_wake_up(batch_period, wake_ups):
+    ctx = Context()
+    rclpy.init(context=ctx)
+    a = rclpy.create_node('batch_a', context=ctx)
+    b = rclpy.create_node('batch_b', context=ctx)
+    ex = LeanExecutor(context=ctx, batch_period=batch_period)
+    ex.add_node(a)
+    ex.add_node(b)
+    try:
+        got, wakes = [], []
+        b.create_subscription(Int32, 'batch', lambda m: got.append((m.data, len(wakes))), QOS)
+        pub = a.create_publisher(Int32, 'batch', QOS)
+        _matched(ex, pub)
+        for i in range(30):
+            pub.publish(Int32(data=i))
+        time.sleep(0.2)  # all 30 queued before the next wait
+        t0 = time.monotonic()
+        while len(got) < 30:
+            assert time.monotonic() - t0 < 20.0, got
+            wakes.append(None)
+            ex.spin_once(timeout_sec=0.5)
+        assert [n for n, _ in got] == list(range(30))  # every one, oldest first
+        # rclpy's way (and batch_period 0): one message a wake-up; batched: all in one
+        assert len({w for _, w in got}) == wake_ups
+    finally:
+        ex.shutdown(timeout_sec=0.0)
+        a.destroy_node()
+        b.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+@pytest.mark.parametrize('bad', [-0.01, float('nan')])
+def test_batch_period_must_not_be_negative(bad):
+    with pytest.raises(ValueError, match='batch_period'):
+        LeanExecutor(batch_period=bad)
