@@ -30,7 +30,7 @@ from mmr_description import parameters
 from mmr_hw import mx64, xbee
 from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
-from mmr_hw.emulators.mx64_bus import MX64Bus
+from mmr_hw.emulators.mx64_bus import HOST_LATENCY_MS, MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_hw.object_fk import ObjectFK
 from mmr_msgs.msg import JointEffortCommand, ObjectState
@@ -187,6 +187,10 @@ def _rig(tmp_path_factory):
         str(tmp / 'params.yaml'),
         '-p',
         f'dynamixel_port:={dxl_dev.port}',
+        # The emulated servos answer from threads of this process: the host's latency, not the
+        # SDK's 16 ms (CI25: a start-up write unanswered three times on the loaded machine).
+        '-p',
+        f'dynamixel_latency:={HOST_LATENCY_MS}',
         '-p',
         f'base_port:={base_dev.port}',
         '-p',

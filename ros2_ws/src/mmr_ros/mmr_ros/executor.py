@@ -123,6 +123,7 @@ class LeanExecutor(Executor):
 
     def __init__(self, *, context=None, batch_period: float = 0.0) -> None:
         if not batch_period >= 0.0:
+            self._sigint_gc = None  # read by rclpy's Executor.__del__; never made here
             raise ValueError(f'batch_period must be >= 0 [s], got {batch_period!r}')
         super().__init__(context=context)
         self._plan: _Plan | None = None
