@@ -212,11 +212,14 @@ def _rig(tmp_path_factory):
         '-p',
         'max_comm_errors:=40',
     ]
-    fh = open(log, 'w')  # noqa: SIM115 (closed in teardown)
-    proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT)
+    # The probe's participant first: making one holds this process's GIL for a while on a busy
+    # machine, and the emulated servos, threads of this process, must answer the node's
+    # start-up writes (CI26: servo 4 unanswered three times while the probe was being made).
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     probe = Probe(ctx)
+    fh = open(log, 'w')  # noqa: SIM115 (closed in teardown)
+    proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT)
     ok = probe.wait_for(lambda: len(probe.js) > 5, 30.0)
     assert ok, f'no joint_states from the hw node; log:\n{log.read_text()}'
     probe.wait_for(lambda: len(probe.diag) > 0 and len(probe.obj) > 0, 10.0)
