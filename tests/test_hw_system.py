@@ -30,7 +30,7 @@ from mmr_hw import dxl_protocol as dp
 from mmr_hw import mx64
 from mmr_hw.budget import budget
 from mmr_hw.emulators.base_board import BaseRadio
-from mmr_hw.emulators.mx64_bus import HOST_LATENCY_MS, MX64Bus
+from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import PtyDevice
 from mmr_ros.qos import STATUS
 
@@ -131,19 +131,13 @@ def _rig(tmp_path):
             # The emulators are threads of this (busy, shared-core) process: tolerate 200 ms of
             # a silent bus (40 cycles) before the latched fault, instead of 5 cycles on the lab.
             'max_comm_errors': 40,
-            # ... and the host's latency, not the SDK's 16 ms, for the same reason.
             'robots': {
                 'mmr1': {
                     'dynamixel_port': dxl_devs['mmr1'].port,
-                    'dynamixel_latency': HOST_LATENCY_MS,
                     'base_address': '0x0013A20040000001',
                 },
                 # An unquoted hex address reads as a YAML int: accepted too.
-                'mmr2': {
-                    'dynamixel_port': dxl_devs['mmr2'].port,
-                    'dynamixel_latency': HOST_LATENCY_MS,
-                    'base_address': ADDRS['mmr2'],
-                },
+                'mmr2': {'dynamixel_port': dxl_devs['mmr2'].port, 'base_address': ADDRS['mmr2']},
             },
         }
         hw_yaml = tmp_path / 'hw.yaml'
