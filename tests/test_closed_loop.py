@@ -49,9 +49,13 @@ def test_vdc_tracks_the_ch4_trajectory_under_mismatch(ch4_runs):
     assert m['position_rms_m'] < 0.010, m
     assert m['orientation_rms_rad'] < 0.02, m
     assert m['complete'] and all(code == 0 for code in m['exit_codes'].values()), m
-    # The whole trajectory was run: 22 s at 2 ms, every period paired.
+    # The whole trajectory was run, every period paired.
     assert m['duration_s'] == pytest.approx(22.0, abs=0.05)
     assert m['missed_commands_sim'] == 0
+    # At the design's 200 Hz, every driven wheel on the ground the whole run (issue 15: on the
+    # 0.5 m half-track plant one lost it for 4 s, and 200 Hz diverged).
+    assert yaml.safe_load((out / 'scenario.yaml').read_text())['control_period'] == 0.005
+    assert not m['wheel_unloaded'] and min(m['wheel_load_min_n'].values()) > 5.0, m
     # The grasp held (rigid constraint stretch) and the internal force stayed bounded.
     assert m['grasp_error_max_m'] < 1e-3
     assert m['internal_force_rms_n'] < 20.0
@@ -77,7 +81,8 @@ def test_estimates_stay_bounded(ch4_runs):
             np.array(reader.deserialize(raw, c.msgtype).theta_hat)
             for c, _, raw in reader.messages(connections=conns)
         ]
-    assert len(thetas) > 10_000  # 22 s at 500 Hz, all recorded
+    period = yaml.safe_load((out / 'scenario.yaml').read_text())['control_period']
+    assert len(thetas) >= 22.0 / period  # the whole 22 s, every period recorded
     th = np.array(thetas)
     assert np.all(np.isfinite(th))
     # Bounded: no estimate wanders more than 10 units (kg, kg·m, kg·m², N·m·s) from its start.

@@ -228,7 +228,8 @@ def test_a_diverging_object_stops_every_robot_and_fails_the_run(tmp_path, ros_en
     assert found, sim_log
     # ... every applied torque is zero from that step on (the bag's joint states, both robots:
     # the state stamped k+1 carries the torque applied from step k).
-    stop_ns = (int(found.group(1)) + 1) * round(d['control_period'] * 1e9)
+    period = params['/sim']['ros__parameters']['control_period']
+    stop_ns = (int(found.group(1)) + 1) * round(period * 1e9)
     with AnyReader([out / 'bag']) as reader:
         for robot in ('mmr1', 'mmr2'):
             conns = [c for c in reader.connections if c.topic == f'/{robot}/joint_states']

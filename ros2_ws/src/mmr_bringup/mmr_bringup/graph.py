@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import importlib.resources
 import math
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,7 +21,7 @@ from typing import Any
 import yaml
 
 from mmr_control.formation_config import FormationConfigError, FormationScenario
-from mmr_control.placement import Placement, start_headings, start_placements
+from mmr_control.placement import Placement, feasible_start_placements
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import LINKS
 from mmr_ros.param_spec import load_spec
@@ -144,19 +145,20 @@ def _scales(truth: Mapping[str, Any], kind: str, robot: str) -> list[float]:
 
 
 def placements(scenario: Scenario) -> list[Placement]:
-    """Every robot's start (platform pose, arm angles) for the scenario: the one solve."""
-    headings = start_headings(
-        scenario.trajectory(),
-        [r.heading for r in scenario.robots],
-        [r.grasp for r in scenario.robots],
-    )
-    return start_placements(
+    """Every robot's start (platform pose, arm angles) for the scenario: the one solve, checked
+    along the whole trajectory (joint limits, rates, singularity: mmr_control.feasibility).
+    A robot whose default start cannot follow gets another stance or heading where one can,
+    said on stderr; where none can, ValueError names the robot, the instant and the limit."""
+    chosen, notes = feasible_start_placements(
         scenario.params,
-        scenario.object_start_pose(),
+        scenario.trajectory(),
         scenario.robot_names,
         [r.grasp for r in scenario.robots],
-        headings,
+        [r.heading for r in scenario.robots],
     )
+    for note in notes:
+        print(f'mmr: start of {note}', file=sys.stderr)
+    return chosen
 
 
 def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:

@@ -7,9 +7,11 @@ thesis: Ch. 4.5, Figs. 4.7-4.8
 params: thesis_sim
 law: vdc
 gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim_sampled, sliding_mode_wang: ch7_sim_sampled, sliding_mode_conventional: ch7_sim_sampled, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
-# 500 Hz: at 200 Hz the sampled loop of this large robot (1 m wheels, 1 kg.m^2 links) is
-# unstable with the thesis gains, for VDC and computed torque alike (docs/control.md).
-control_period: 0.002
+# The design's 200 Hz, but for the three sliding-mode laws: their sampled gains
+# (ch7_sim_sampled) were chosen at 500 Hz and diverge at 200 Hz (docs/laws.md). Before the
+# platform's 2 m track (1 m half-track), 200 Hz diverged for every law here: a driven wheel left
+# the ground (docs/sim.md).
+control_period: {default: 0.005, sliding_mode: 0.002, sliding_mode_wang: 0.002, sliding_mode_conventional: 0.002}
 duration: 22.0
 robots:
   # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y.

@@ -11,13 +11,13 @@ law: vdc
 gains:
   vdc: {K_B: 25.0, K_a: 15.0, K_o: 50.0, K_lambda: 5.0, rho_o: 0.7, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
   computed_torque: ch4_sim
-  sliding_mode: ch7_sim
-  sliding_mode_wang: ch7_sim
-  sliding_mode_conventional: ch7_sim
+  sliding_mode: ch7_sim_sampled
+  sliding_mode_wang: ch7_sim_sampled
+  sliding_mode_conventional: ch7_sim_sampled
   vdc_lyapunov: ch5_sim_reduced
   backstepping: {K1_o: 5.0, K2_o: 50.0, K3_o: 0.2, rho_o: 0.7, K2_B: 25.0, K3_B: 0.1, K_a: 15.0, rho_B: 0.8, rho_a: 0.8, K_f: 0.0, lambda_f: 20.0}
-# 500 Hz, as ch4_sim (docs/control.md).
-control_period: 0.002
+# As ch4_sim: 200 Hz, 500 Hz for the sliding-mode laws (docs/laws.md).
+control_period: {default: 0.005, sliding_mode: 0.002, sliding_mode_wang: 0.002, sliding_mode_conventional: 0.002}
 duration: 22.0
 robots: {layout: ring, count: 3, radius: 0.5, height: 0.0}
 trajectory: {type: sinusoid_y, start: [2.0, 0.5, 1.0, 0.0], goal: [5.0, 0.5, 1.0, 0.0], duration: 20.0, amplitude: 0.25, periods: 1}

@@ -7,9 +7,8 @@ thesis: Ch. 5.5, Figs. 5.9-5.13
 params: thesis_sim
 law: vdc
 gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim_sampled, sliding_mode_wang: ch7_sim_sampled, sliding_mode_conventional: ch7_sim_sampled, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
-# 500 Hz: at 200 Hz the sampled loop of this large robot (1 m wheels, 1 kg.m^2 links) is
-# unstable with the thesis gains, for VDC and computed torque alike (docs/control.md).
-control_period: 0.002
+# As ch4_sim: 200 Hz, 500 Hz for the sliding-mode laws (docs/laws.md).
+control_period: {default: 0.005, sliding_mode: 0.002, sliding_mode_wang: 0.002, sliding_mode_conventional: 0.002}
 duration: 22.0
 robots:
   # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y.

@@ -10,8 +10,8 @@ thesis: Ch. 7.4, Figs. 7.5-7.8
 params: thesis_sim
 law: sliding_mode
 gains: {vdc: ch4_sim, computed_torque: ch4_sim, sliding_mode: ch7_sim_sampled, sliding_mode_wang: ch7_sim_sampled, sliding_mode_conventional: ch7_sim_sampled, vdc_lyapunov: ch5_sim_reduced, backstepping: ch6_sim}
-# 500 Hz, as ch7_sim (docs/control.md).
-control_period: 0.002
+# As ch4_sim: 200 Hz, 500 Hz for the sliding-mode laws (docs/laws.md).
+control_period: {default: 0.005, sliding_mode: 0.002, sliding_mode_wang: 0.002, sliding_mode_conventional: 0.002}
 duration: 12.0
 robots:
   # ^oT_ic: each hand grasps one of the object's +-y faces, approaching along +-y (as ch7_sim).

@@ -21,11 +21,19 @@ import pinocchio as pin
 from mmr_control.model import MMRModel
 from mmr_control.trajectory import ObjectTrajectory
 
-__all__ = ['Placement', 'start_headings', 'start_placements', 'travel_heading']
+__all__ = [
+    'Placement',
+    'feasible_start_placements',
+    'start_headings',
+    'start_placements',
+    'travel_heading',
+]
 
 #: Arm angles joint_2..joint_4 the grasp solver starts from (elbow up, wrist level) [rad];
 #: joint_1 (the waist) starts turned towards the hand's approach direction.
 _ARM_GUESS = (-0.78, 0.78, 0.0)
+#: The other stance :func:`feasible_start_placements` tries: the arm folded, the platform nearer.
+_ARM_GUESS_FOLDED = (-1.5, 1.5, 0.0)
 
 
 @dataclass(frozen=True)
@@ -114,27 +122,97 @@ def start_placements(
         If a grasp cannot be reached at its heading (the message names the robot).
     """
     model = MMRModel.from_parameter_set(params)
+    return [
+        _solve(model, object_pose, name, g, heading, _ARM_GUESS)
+        for name, g, heading in zip(names, grasps, headings, strict=True)
+    ]
+
+
+def _solve(
+    model: MMRModel,
+    object_pose: Sequence[float],
+    name: str,
+    g: Sequence[float],
+    heading: float,
+    arm_guess: Sequence[float],
+) -> Placement:
     x, y, z, roll, pitch, yaw = (float(v) for v in object_pose)
     oMo = pin.SE3(pin.rpy.rpyToMatrix(roll, pitch, yaw), np.array([x, y, z]))
-    out = []
-    for name, g, heading in zip(names, grasps, headings, strict=True):
-        oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3], dtype=float))
-        approach = yaw + float(g[5])
-        waist = math.atan2(math.sin(approach - heading), math.cos(approach - heading))
-        guess = (waist, *_ARM_GUESS)
-        try:
-            base, q_arm = model.solve_grasp_configuration(
-                oMo * oMg, np.array(guess), heading=heading
+    oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3], dtype=float))
+    approach = yaw + float(g[5])
+    waist = math.atan2(math.sin(approach - heading), math.cos(approach - heading))
+    guess = (waist, *arm_guess)
+    try:
+        base, q_arm = model.solve_grasp_configuration(oMo * oMg, np.array(guess), heading=heading)
+    except ValueError as e:
+        raise ValueError(f'{name}: grasp {list(g)} not reachable at the start: {e}') from None
+    return Placement(
+        name,
+        tuple(float(v) for v in base),
+        tuple(float(v) for v in q_arm),
+        float(heading),
+        guess,
+    )
+
+
+def feasible_start_placements(
+    params: str,
+    trajectory: ObjectTrajectory,
+    names: Sequence[str],
+    grasps: Sequence[Sequence[float]],
+    headings: Sequence[float | None],
+    *,
+    model: MMRModel | None = None,
+) -> tuple[list[Placement], list[str]]:
+    """Every robot's start, checked along the whole trajectory (:mod:`mmr_control.feasibility`).
+
+    Per robot, in order: the default start (:func:`start_headings`, the arm's usual stance);
+    the arm folded with the platform nearer; then, only where the scenario gives no heading,
+    both stances with the platform turned by π. The first from which the robot can follow the
+    object's desired motion to the end is chosen.
+
+    Returns
+    -------
+    (placements, notes)
+        The chosen starts, and one line per robot that did not get its default start.
+
+    Raises
+    ------
+    ValueError
+        If some robot has no feasible start: the message names the robot and, for its default
+        start, when and why it fails.
+    """
+    from mmr_control.feasibility import check_robot  # noqa: PLC0415 (feasibility imports model)
+
+    model = model or MMRModel.from_parameter_set(params)
+    default = start_headings(trajectory, headings, grasps)
+    x0 = trajectory.start().x
+    pose = [float(x0[0]), float(x0[1]), float(x0[2]), 0.0, 0.0, float(x0[3])]
+    out, notes = [], []
+    for name, g, h, given in zip(names, grasps, default, headings, strict=True):
+        turned = math.atan2(math.sin(h + math.pi), math.cos(h + math.pi))
+        tries = [(h, _ARM_GUESS, 'default'), (h, _ARM_GUESS_FOLDED, 'arm folded')]
+        if given is None:
+            tries += [
+                (turned, _ARM_GUESS, 'platform turned by pi'),
+                (turned, _ARM_GUESS_FOLDED, 'platform turned by pi, arm folded'),
+            ]
+        failures = []
+        for heading, guess, label in tries:
+            try:
+                placement = _solve(model, pose, name, g, heading, guess)
+            except ValueError as e:
+                failures.append(f'{label}: {e}')
+                continue
+            problem = check_robot(model, trajectory, name, g, placement)
+            if problem is None:
+                out.append(placement)
+                if failures:
+                    notes.append(f'{name}: start {label} ({failures[0]})')
+                break
+            failures.append(f'{label}: {problem}')
+        else:
+            raise ValueError(
+                f'{name}: no start from which it can follow the trajectory; ' + '; '.join(failures)
             )
-        except ValueError as e:
-            raise ValueError(f'{name}: grasp {list(g)} not reachable at the start: {e}') from None
-        out.append(
-            Placement(
-                name,
-                tuple(float(v) for v in base),
-                tuple(float(v) for v in q_arm),
-                float(heading),
-                guess,
-            )
-        )
-    return out
+    return out, notes

@@ -69,6 +69,8 @@ OBSERVER_MODELS: tuple[str, ...] = ('nominal', 'truth')
 _OBSERVER_DEFAULTS: dict[str, Any] = {'bandwidth': 50.0, 'model': 'nominal'}
 #: Keys of the ``world`` section the scenario owns itself (not to be repeated there).
 _WORLD_OWNED = ('params', 'robots', 'object', 'control_period')
+#: The controllers' period [s] where a scenario gives none: the design's 200 Hz.
+DEFAULT_CONTROL_PERIOD = 0.005
 #: Most robots of a team (a ring's ``count``, ``--robots``, an explicit list).
 MAX_ROBOTS = 16
 
@@ -209,7 +211,7 @@ class Scenario:
             raise fail(f'law: unknown control law {law!r}; known: {list(LAWS)}')
         gain_set, gains = _resolve_gains(data['gains'], law, fail)
         dur = _positive(data['duration'] if duration is None else duration, 'duration', fail)
-        period = _positive(data.get('control_period', 0.005), 'control_period', fail)
+        period = _control_period(data.get('control_period', DEFAULT_CONTROL_PERIOD), law, fail)
         team = _robots(data['robots'], robots, fail)
         if isinstance(data['trajectory'], Mapping):
             for k, v in data['trajectory'].items():
@@ -310,6 +312,22 @@ class Scenario:
 
 
 # -- helpers -------------------------------------------------------------------------------------
+def _control_period(spec: Any, law: str, fail) -> float:
+    """``control_period``: one period [s] for every law, or a mapping ``{law: period,
+    default: period}`` for a scenario where a law's sampled gains were chosen at another rate
+    than the others' (``default``, when left out, is DEFAULT_CONTROL_PERIOD)."""
+    if not isinstance(spec, Mapping):
+        return _positive(spec, 'control_period', fail)
+    unknown = sorted(set(spec) - set(LAWS) - {'default'}, key=str)
+    if unknown:
+        raise fail(
+            f'control_period: unknown key(s) {unknown}; a period per law of {list(LAWS)} '
+            f'and "default"'
+        )
+    key = law if law in spec else 'default'
+    return _positive(spec.get(key, DEFAULT_CONTROL_PERIOD), f'control_period.{key}', fail)
+
+
 def _positive(value: Any, key: str, fail) -> float:
     if not _is_number(value):
         raise fail(f'{key}: expected a number, got {value!r}')

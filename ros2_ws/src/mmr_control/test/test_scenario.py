@@ -151,6 +151,22 @@ def _bad(**changes):
         (_bad(divergence={'periods': True}), {}, 'divergence.periods: expected an integer'),
         (_bad(divergence={'pos': 1.0}), {}, r"divergence: unknown key\(s\) \['pos'\]"),
         (_bad(divergence=[0.3]), {}, 'divergence: expected a mapping'),
+        (_bad(control_period=0), {}, 'control_period: must be a positive number'),
+        (
+            _bad(control_period={'vdc': 0.005, 'smc': 0.002}),
+            {},
+            r"control_period: unknown key\(s\) \['smc'\]",
+        ),
+        (
+            _bad(control_period={'default': '5 ms'}),
+            {},
+            "control_period.default: expected a number, got '5 ms'",
+        ),
+        (
+            _bad(control_period={'sliding_mode': -1}),
+            {'law': 'sliding_mode'},
+            'control_period.sliding_mode: must be a positive number',
+        ),
     ],
 )
 def test_bad_scenarios_are_one_clear_error(data, kwargs, match):
@@ -164,6 +180,20 @@ def test_divergence_bounds_are_optional_and_round_trip():
     s = Scenario.from_dict(_bad(divergence={'position': 0.2, 'periods': 5}))
     assert s.divergence == {'position': 0.2, 'periods': 5}
     assert Scenario.from_dict(s.to_dict()).divergence == s.divergence
+
+
+def test_a_control_period_per_law_falls_back_to_the_default():
+    per_law = {'default': 0.005, 'sliding_mode': 0.002}
+    assert Scenario.from_dict(_bad(control_period=per_law)).control_period == 0.005
+    s = Scenario.from_dict(_bad(control_period=per_law), law='sliding_mode')
+    assert s.control_period == 0.002
+    # The run's scenario.yaml says the one period that ran.
+    assert s.to_dict()['control_period'] == 0.002
+    assert Scenario.from_dict(s.to_dict()).control_period == 0.002
+    # Without a default: the design's 200 Hz, as for a scenario without control_period.
+    bare = Scenario.from_dict(_bad(control_period={'sliding_mode': 0.002}), law='vdc')
+    assert bare.control_period == 0.005
+    assert Scenario.from_dict(_bad(control_period=None)).control_period == 0.005
 
 
 def test_missing_file_is_named(tmp_path):

@@ -1,0 +1,189 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Can the team follow the object's trajectory from its start configuration? Checked before a run.
+
+Each robot's hand is held on the object (^oT_ic), so along the desired trajectory its motion is
+fixed: η = J⁻¹ ^TicV^d, with J the 6×6 grasp Jacobian of (4.9) (Remark 7.1: non-redundant). The
+one motion the grasp does not fix is the platform heading (the configuration has 7 coordinates,
+η 6): it follows from integrating η, and it runs away where the arm's mount trails the motion
+(docs/control.md). This module integrates that kinematics along the whole trajectory, every
+robot from its start :class:`~mmr_control.placement.Placement`, with a little pose feedback
+(closed-loop inverse kinematics) so the numerical drift stays small, and reports the first
+instant a robot leaves what it can do: an arm joint beyond its limit, a joint or wheel rate
+beyond its limit, the grasp Jacobian near singular, or the hand unable to follow. It is the
+desired motion, not the controlled one: a trajectory it refuses cannot be carried by any law;
+one it passes can still be lost by a law. No rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from mmr_control.model import MMRModel
+from mmr_control.spatial import cross
+from mmr_control.trajectory import ObjectTrajectory
+from mmr_description import ACTUATED_JOINTS, ARM_JOINTS
+
+__all__ = [
+    'Infeasible',
+    'check_robot',
+    'check_trajectory',
+    'CHECK_STEP',
+    'MIN_SIGMA',
+    'MAX_POSE_ERROR',
+]
+
+#: Integration step of the check [s].
+CHECK_STEP = 0.02
+#: Gain of the pose feedback that keeps the integrated hand on its desired pose [1/s].
+_K_POSE = 20.0
+#: Smallest singular value of the grasp Jacobian counted as reachable [m or rad per unit of η].
+MIN_SIGMA = 1e-3
+#: Hand pose error [m, rad] beyond which, for FOLLOW_TIME, the robot counts as unable to follow
+#: (a velocity step at the start, as ch7_sim's, is a transient the pose feedback closes).
+MAX_POSE_ERROR = 0.01
+FOLLOW_TIME = 0.2
+#: Margin kept from an arm joint's position limit [rad].
+LIMIT_MARGIN = 0.0
+
+
+@dataclass(frozen=True)
+class Infeasible:
+    """The first instant one robot cannot do what the trajectory asks."""
+
+    robot: str
+    t: float  # [s] from the start of the trajectory
+    what: str  # one sentence, for the user
+
+    def __str__(self) -> str:
+        return f'{self.robot} at t = {self.t:.2f} s: {self.what}'
+
+
+def _grasp_twist(sample, oMg: pin.SE3, R_hand: np.ndarray) -> np.ndarray:
+    """The desired twist of a point-and-frame fixed to the object, ``[v; ω]`` expressed in the
+    frame ``R_hand`` (the integrated hand's orientation)."""
+    beta, dbeta = float(sample.x[3]), float(sample.dx[3])
+    c, s = math.cos(beta), math.sin(beta)
+    R_o = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    r = R_o @ oMg.translation
+    omega = np.array([0.0, 0.0, dbeta])
+    v = np.asarray(sample.dx[:3], dtype=float) + cross(omega, r)
+    return np.concatenate([R_hand.T @ v, R_hand.T @ omega])
+
+
+def check_trajectory(
+    params: str,
+    trajectory: ObjectTrajectory,
+    names: Sequence[str],
+    grasps: Sequence[Sequence[float]],
+    placements: Sequence,
+    *,
+    step: float = CHECK_STEP,
+    model: MMRModel | None = None,
+) -> Infeasible | None:
+    """Integrate every robot's kinematics along ``trajectory``; None if all of it is feasible.
+
+    Parameters
+    ----------
+    params : str
+        mmr_description parameter set of the robots (their joint limits).
+    trajectory : ObjectTrajectory
+        The object's desired motion (yaw-only, as every trajectory of this package).
+    names, grasps : sequences
+        Robot names and ^oT_ic (x y z [m] roll pitch yaw [rad]) in order.
+    placements : sequence of Placement
+        Each robot's start (:func:`mmr_control.placement.start_placements`).
+    step : float
+        Integration step [s].
+
+    Returns
+    -------
+    Infeasible or None
+        The earliest violation over the robots, or None.
+    """
+    model = model or MMRModel.from_parameter_set(params)
+    first: Infeasible | None = None
+    for name, g, pl in zip(names, grasps, placements, strict=True):
+        t_end = trajectory.duration if first is None else min(trajectory.duration, first.t)
+        found = check_robot(model, trajectory, name, g, pl, step=step, until=t_end)
+        if found is not None and (first is None or found.t < first.t):
+            first = found
+    return first
+
+
+def check_robot(
+    model: MMRModel,
+    trajectory: ObjectTrajectory,
+    name: str,
+    grasp: Sequence[float],
+    placement,
+    *,
+    step: float = CHECK_STEP,
+    until: float | None = None,
+) -> Infeasible | None:
+    """One robot of :func:`check_trajectory` (each robot's kinematics is its own: the object's
+    desired motion fixes its hand), up to ``until`` [s] (default: the whole trajectory)."""
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f'step must be a positive number of seconds, got {step!r}')
+    m, S = model.model, model.velocity_map(model.configuration([0, 0, 0], [0] * 6))
+    arm = [ACTUATED_JOINTS.index(n) for n in ARM_JOINTS]
+    joints = [m.joints[m.getJointId(n)] for n in ACTUATED_JOINTS]
+    lower = np.array([m.lowerPositionLimit[joints[a].idx_q] for a in arm]) + LIMIT_MARGIN
+    upper = np.array([m.upperPositionLimit[joints[a].idx_q] for a in arm]) - LIMIT_MARGIN
+    vmax = np.array([m.velocityLimit[j.idx_v] for j in joints])
+    iq = [joints[a].idx_q for a in arm]
+    oMg = pin.SE3(pin.rpy.rpyToMatrix(*grasp[3:]), np.array(grasp[:3], dtype=float))
+    q = model.configuration(placement.base, (0.0, 0.0, *placement.q_arm))
+    t_end = trajectory.duration if until is None else min(until, trajectory.duration)
+    found = _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax)
+    return None if found is None else Infeasible(name, *found)
+
+
+def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax):
+    """Integrate one robot; ``(t, what)`` at its first violation, or None."""
+    m = model.model
+    names = ACTUATED_JOINTS
+    n = max(1, int(math.ceil(t_end / step)))
+    off_since = None
+    for k in range(n + 1):
+        t = min(k * step, t_end)
+        sample = trajectory.sample(t)
+        beta = float(sample.x[3])
+        oMo = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, beta), np.asarray(sample.x[:3], dtype=float))
+        J, oMf = model.grasp_jacobian_and_placement(q)
+        err = pin.log6(oMf.actInv(oMo * oMg)).vector  # hand → desired, in the hand frame
+        off = np.linalg.norm(err[:3]) > MAX_POSE_ERROR or np.linalg.norm(err[3:]) > MAX_POSE_ERROR
+        off_since = (t if off_since is None else off_since) if off else None
+        if off_since is not None and t - off_since >= FOLLOW_TIME:
+            return off_since, (
+                f'the hand cannot follow the object ({1e3 * np.linalg.norm(err[:3]):.1f} mm, '
+                f'{np.linalg.norm(err[3:]):.3f} rad off its grasp {FOLLOW_TIME:g} s later)'
+            )
+        qa = q[iq]  # the arm joints are revolute: one coordinate each
+        for j, a in enumerate(arm):
+            if not lower[j] <= qa[j] <= upper[j]:
+                return t, (
+                    f'{names[a]} at {qa[j]:+.3f} rad, beyond its limits '
+                    f'[{lower[j]:+.3f}, {upper[j]:+.3f}] rad'
+                )
+        sigma = np.linalg.svd(J, compute_uv=False)[-1]
+        if sigma < MIN_SIGMA:
+            return t, f'the grasp Jacobian is singular (smallest singular value {sigma:.1e})'
+        # The desired twist at the middle of the step (second-order accurate in the step).
+        h = min((k + 1) * step, t_end) - t
+        mid = trajectory.sample(t + 0.5 * h) if h > 0.0 else sample
+        eta = np.linalg.solve(J, _grasp_twist(mid, oMg, oMf.rotation) + _K_POSE * err)
+        fast = np.flatnonzero(np.abs(eta) > vmax)
+        if fast.size:
+            j = int(fast[0])
+            return t, (
+                f'{names[j]} would turn at {abs(eta[j]):.2f} rad/s, beyond its limit '
+                f'{vmax[j]:.2f} rad/s'
+            )
+        if k < n:
+            q = pin.integrate(m, q, (S @ eta) * h)
+    return None

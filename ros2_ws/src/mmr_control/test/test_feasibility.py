@@ -1,0 +1,135 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""The start-up feasibility check: every robot's kinematics integrated along the trajectory."""
+
+import math
+
+import pytest
+
+from mmr_bringup.scenarios import shipped_scenarios
+from mmr_control.feasibility import check_robot, check_trajectory
+from mmr_control.model import MMRModel
+from mmr_control.placement import feasible_start_placements, start_headings, start_placements
+from mmr_control.scenario import Scenario
+from mmr_control.trajectory import trajectory_from_config
+
+#: ch5_sim1's two robots on the object's ±y faces.
+GRASPS = [
+    [0.0, -0.5, 0.0, 0.0, 0.0, math.pi / 2],
+    [0.0, 0.5, 0.0, 0.0, 0.0, -math.pi / 2],
+]
+
+
+def _turn(yaw: float, duration: float = 12.0):
+    """A quarter turn with a rise: the yaw-reversal scenarios of docs/control.md."""
+    return trajectory_from_config(
+        {
+            'type': 'point_to_point',
+            'start': [2.0, 0.5, 1.0, 0.0],
+            'goal': [3.5, 0.5, 1.2, yaw],
+            'duration': duration,
+        }
+    )
+
+
+def _waist_stopped_at_pi() -> MMRModel:
+    """thesis_sim with the waist's stops at ±π, as it was before 2026-12-23."""
+    model = MMRModel.from_parameter_set('thesis_sim')
+    j = model.model.joints[model.model.getJointId('joint_1')]
+    model.model.lowerPositionLimit[j.idx_q] = -math.pi
+    model.model.upperPositionLimit[j.idx_q] = math.pi
+    return model
+
+
+def _default_starts(params, trajectory, grasps):
+    headings = start_headings(trajectory, [None] * len(grasps), grasps)
+    x = trajectory.start().x
+    pose = [x[0], x[1], x[2], 0.0, 0.0, x[3]]
+    return start_placements(params, pose, ['mmr1', 'mmr2'][: len(grasps)], grasps, headings)
+
+
+@pytest.mark.parametrize(
+    'name', ['ch4_sim', 'ch4_sim_3robots', 'ch5_sim1', 'ch5_sim2', 'ch7_sim_slow', 'ch4_exp']
+)
+def test_every_shipped_scenario_is_feasible_from_its_default_start(name):
+    sc = Scenario.load(shipped_scenarios()[name])
+    grasps = [r.grasp for r in sc.robots]
+    starts, notes = feasible_start_placements(
+        sc.params, sc.trajectory(), sc.robot_names, grasps, [r.heading for r in sc.robots]
+    )
+    assert notes == []
+    headings = start_headings(sc.trajectory(), [r.heading for r in sc.robots], grasps)
+    assert [p.heading_given for p in starts] == pytest.approx(headings)
+
+
+def test_a_waist_stop_in_the_way_of_a_turn_is_found_with_the_instant_and_the_joint():
+    # Both signs of the turn: with the waist stopped at ±π the hand that starts with its waist
+    # at ±π/2 and is carried round the far side runs into the stop (the divergences of
+    # docs/control.md at 6.4-8.0 s); with the shipped ±2π the same start is feasible.
+    stopped = _waist_stopped_at_pi()
+    shipped = MMRModel.from_parameter_set('thesis_sim')
+    for yaw in (math.pi / 2, -math.pi / 2):
+        tr = _turn(yaw)
+        starts = _default_starts('thesis_sim', tr, GRASPS)
+        found = check_trajectory('thesis_sim', tr, ['mmr1', 'mmr2'], GRASPS, starts, model=stopped)
+        assert found is not None
+        assert 'joint_1' in found.what and 'beyond its limits' in found.what
+        assert 4.0 < found.t < 8.0, found
+        assert abs(abs(float(found.what.split()[2])) - math.pi) < 0.05, found
+        names = ['mmr1', 'mmr2']
+        assert check_trajectory('thesis_sim', tr, names, GRASPS, starts, model=shipped) is None
+
+
+def test_another_heading_is_chosen_where_the_default_cannot_follow():
+    stopped = _waist_stopped_at_pi()
+    tr = _turn(math.pi / 2)
+    starts, notes = feasible_start_placements(
+        'thesis_sim', tr, ['mmr1', 'mmr2'], GRASPS, [None, None], model=stopped
+    )
+    default = start_headings(tr, [None, None], GRASPS)
+    # mmr2 is turned by π, and says so; mmr1 keeps its default start.
+    assert starts[0].heading_given == pytest.approx(default[0])
+    turned = math.atan2(math.sin(default[1] + math.pi), math.cos(default[1] + math.pi))
+    assert starts[1].heading_given == pytest.approx(turned)
+    assert len(notes) == 1 and notes[0].startswith('mmr2: start platform turned by pi')
+    assert 'joint_1' in notes[0]
+    # And that start is feasible on the stopped model.
+    assert check_robot(stopped, tr, 'mmr2', GRASPS[1], starts[1]) is None
+
+
+def test_a_given_heading_is_kept_and_a_start_with_none_feasible_is_refused():
+    stopped = _waist_stopped_at_pi()
+    tr = _turn(math.pi / 2)
+    default = start_headings(tr, [None, None], GRASPS)
+    with pytest.raises(ValueError, match=r'mmr2: no start from which it can follow') as info:
+        feasible_start_placements(
+            'thesis_sim', tr, ['mmr1', 'mmr2'], GRASPS, default, model=stopped
+        )
+    # Each start it tried, with the instant and the limit.
+    msg = str(info.value)
+    assert 'default: mmr2 at t = ' in msg and 'arm folded: ' in msg
+    assert 'turned by pi' not in msg  # a heading the scenario gives is not changed
+
+
+def test_a_trajectory_faster_than_the_wheels_is_refused_by_rate():
+    # 20 rad/s wheels of radius 1 m: an object moved 60 m in 2 s asks more of them.
+    tr = trajectory_from_config(
+        {
+            'type': 'point_to_point',
+            'start': [2.0, 0.5, 1.0, 0.0],
+            'goal': [62.0, 0.5, 1.0, 0.0],
+            'duration': 2.0,
+        }
+    )
+    starts = _default_starts('thesis_sim', tr, GRASPS)
+    found = check_trajectory('thesis_sim', tr, ['mmr1', 'mmr2'], GRASPS, starts)
+    assert found is not None and 'wheel' in found.what and 'rad/s, beyond its limit' in found.what
+    assert 0.0 < found.t < 1.0
+
+
+def test_a_bad_step_is_refused():
+    sc = Scenario.load(shipped_scenarios()['ch4_sim'])
+    tr, grasps = sc.trajectory(), [r.grasp for r in sc.robots]
+    starts = _default_starts('thesis_sim', tr, grasps)
+    model = MMRModel.from_parameter_set('thesis_sim')
+    with pytest.raises(ValueError, match='step must be a positive number'):
+        check_robot(model, tr, 'mmr1', grasps[0], starts[0], step=0.0)
