@@ -58,7 +58,7 @@ BENCHMARKS = [
     (
         'Whole lockstep graph, recording on (make demo)',
         ['bench/bench_graph.py'],
-        'ch4_sim (two robots, 500 Hz) through `mmr run`, recording every topic: CPU per period '
+        'ch4_sim (two robots, 200 Hz) through `mmr run`, recording every topic: CPU per period '
         'of each node and the graph\'s real-time factor.',
         '≥ 1× real time on this 2-core machine.',
     ),

@@ -3,8 +3,9 @@
 graph with ``vdc``. Each platform starts backing along the direction its own hand starts to
 move in (``mmr_control.placement.start_headings``). With every platform backing along the
 object's travel instead, one started 133° off its hand's and the run diverged: the divergence
-guard stopped it at t = 5.7 s (docs/safety.md). The whole 22 s ran at 0.52 mm RMS with this
-rule (docs/control.md); the suite runs the first 8 s, past where it used to diverge.
+guard stopped it at t = 5.7 s (docs/safety.md). The whole 22 s ran at 0.64 mm RMS with this
+rule at 200 Hz on the 2 m track (docs/control.md); the suite runs the first 8 s, past where it
+used to diverge.
 """
 
 import json

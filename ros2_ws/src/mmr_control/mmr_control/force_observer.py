@@ -82,7 +82,7 @@ __all__ = [
     'reduced_dynamics',
 ]
 
-#: Default observer bandwidth K_I [1/s]: time constant 20 ms, K_I·T = 0.1 at 500 Hz, faster than
+#: Default observer bandwidth K_I [1/s]: time constant 20 ms, K_I·T = 0.25 at 200 Hz, faster than
 #: the coordinator's internal-force filter λ_f = 20 s⁻¹ (docs/observer.md).
 DEFAULT_BANDWIDTH = 50.0
 

@@ -1,0 +1,52 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""Yaw in both signs: the quarter turn with a rise (``turn_ccw_*``, ``turn_cw_*``), two and three
+robots, 40 % mismatch, through the real graph at 200 Hz, ``vdc`` against ``computed_torque``.
+
+Before 2026-12-23 (0.5 m half-track, the waist stopped at ±π) the same motion carried only
+counter-clockwise with three robots; the other three diverged at 6.4–8.0 s, where the start-up
+feasibility check now finds the waist of one robot at its ±π stop (docs/control.md).
+"""
+
+import json
+
+import pytest
+from graph_run import timeout_mark
+
+SCENARIOS = ['turn_ccw_2robots', 'turn_cw_2robots', 'turn_ccw_3robots', 'turn_cw_3robots']
+LAWS = ('vdc', 'computed_torque')
+PARALLEL = 2
+_KEYS = ('position_rms_m', 'position_max_m', 'orientation_rms_rad', 'wheel_load_min_n')
+
+pytestmark = [
+    pytest.mark.system,
+    timeout_mark(runs=-(-len(SCENARIOS) * len(LAWS) // PARALLEL)),
+]
+
+
+@pytest.fixture(scope='module')
+def turn_runs(graph_runs):
+    """Every scenario with both laws, whole runs, PARALLEL at a time: ``{(scenario, law):
+    GraphRun}``."""
+    jobs = {f'{s}-{law}': (s, '--law', law, '--no-record') for s in SCENARIOS for law in LAWS}
+    runs = graph_runs.get_many(jobs, parallel=PARALLEL)
+    return {(s, law): runs[f'{s}-{law}'] for s in SCENARIOS for law in LAWS}
+
+
+@pytest.mark.parametrize('scenario', SCENARIOS)
+def test_vdc_carries_the_turn_in_both_signs_and_beats_computed_torque(scenario, turn_runs):
+    vdc, ct = turn_runs[(scenario, 'vdc')], turn_runs[(scenario, 'computed_torque')]
+    assert vdc.returncode == 0, vdc.stdout[-3000:] + vdc.stderr[-3000:]
+    m = vdc.metrics
+    print(f'\n{scenario} vdc: ' + json.dumps({k: m.get(k) for k in _KEYS}))
+    assert m['complete'] is True and m['duration_s'] == pytest.approx(14.0, abs=0.05)
+    assert m['position_rms_m'] < 0.010, m
+    assert m['orientation_rms_rad'] < 0.02, m
+    assert m['grasp_error_max_m'] < 1e-3, m
+    # Every driven wheel on the ground the whole run.
+    assert not m['wheel_unloaded'] and min(m['wheel_load_min_n'].values()) > 0.0, m
+    # Computed torque on the nominal model, the same start: VDC tracks better.
+    assert ct.metrics is not None, ct.stdout[-3000:] + ct.stderr[-3000:]
+    print(f'{scenario} computed_torque: ' + json.dumps({k: ct.metrics.get(k) for k in _KEYS}))
+    # (A computed-torque run the divergence guard stopped counts as worse.)
+    ct_rms = ct.metrics['position_rms_m'] if ct.metrics.get('complete') else float('inf')
+    assert m['position_rms_m'] < ct_rms, (m, ct.metrics)
