@@ -152,6 +152,22 @@ def _scenario_with(tmp_path: pathlib.Path, **changes) -> pathlib.Path:
             'at least 2 robots',
         ),
         ({'workspace': {'x': [0.0, 4.0]}}, [], 'the object trajectory leaves the workspace'),
+        # The Ch. 4 path in 0.2 s instead of 20: beyond the joints' and wheels' rates from every
+        # start (the start-up feasibility check, docs/scenarios.md).
+        (
+            {
+                'trajectory': {
+                    'type': 'sinusoid_y',
+                    'start': [2.0, 0.5, 1.0, 0.0],
+                    'goal': [5.0, 0.5, 1.0, 0.0],
+                    'duration': 0.2,
+                    'amplitude': 0.25,
+                    'periods': 1,
+                }
+            },
+            [],
+            'mmr1: no start from which it can follow the trajectory; default: mmr1 at t = ',
+        ),
     ],
 )
 def test_bad_input_stops_at_start_up_with_one_message(tmp_path, ros_env, changes, args, message):

@@ -38,9 +38,9 @@ __all__ = [
 ]
 
 #: Integration step of the check [s].
-CHECK_STEP = 0.02
+CHECK_STEP = 0.05
 #: Gain of the pose feedback that keeps the integrated hand on its desired pose [1/s].
-_K_POSE = 20.0
+_K_POSE = 10.0
 #: Smallest singular value of the grasp Jacobian counted as reachable [m or rad per unit of η].
 MIN_SIGMA = 1e-3
 #: Hand pose error [m, rad] beyond which, for FOLLOW_TIME, the robot counts as unable to follow

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from mmr_control.feasibility import check_robot
 from mmr_control.model import MMRModel
 from mmr_control.trajectory import ObjectTrajectory
 
@@ -182,8 +183,6 @@ def feasible_start_placements(
         If some robot has no feasible start: the message names the robot and, for its default
         start, when and why it fails.
     """
-    from mmr_control.feasibility import check_robot  # noqa: PLC0415 (feasibility imports model)
-
     model = model or MMRModel.from_parameter_set(params)
     default = start_headings(trajectory, headings, grasps)
     x0 = trajectory.start().x
