@@ -238,6 +238,10 @@ def _rig(tmp_path_factory):
     except subprocess.TimeoutExpired:
         proc.kill()
     fh.close()
+    # The executor lets go of the node before it is destroyed (CI28: a segfault in
+    # destroy_node with the node still in its executor).
+    probe.ex.remove_node(probe)
+    probe.ex.shutdown(timeout_sec=1.0)
     probe.destroy_node()
     rclpy.shutdown(context=ctx)
     base_dev.close()

@@ -64,7 +64,13 @@ from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenario
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.estop import ESTOP_FAULT
-from mmr_ros.node_main import PARENT_ENV, STACKS_SIGNAL, TEARDOWN_EXIT_CODE, TEARDOWN_LIMIT_S
+from mmr_ros.node_main import (
+    PARENT_ENV,
+    STACKS_SIGNAL,
+    TEARDOWN_EXIT_CODE,
+    TEARDOWN_LIMIT_S,
+    TEARDOWN_SIGNAL,
+)
 
 __all__ = ['main', 'executable_path', 'write_metrics']
 
@@ -565,14 +571,14 @@ def run(args: argparse.Namespace) -> int:
     elif interrupted:
         print('mmr run: interrupted (Ctrl-C); every node stopped', file=sys.stderr)
         result = 130
-    stuck = sorted(k for k, v in codes.items() if v == TEARDOWN_EXIT_CODE)
+    stuck = sorted(k for k, v in codes.items() if v in (TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL))
     if stuck:
         print(
             f'mmr run: warning: {", ".join(stuck)} did its work but not its DDS teardown within '
             f'{TEARDOWN_LIMIT_S:g} s, and was ended (its log has the stacks)',
             file=sys.stderr,
         )
-    ok = (0, -signal.SIGINT, TEARDOWN_EXIT_CODE)
+    ok = (0, -signal.SIGINT, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL)
     bad = {k: v for k, v in codes.items() if v not in ok and k != killed}
     if bad and not failure:
         print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)

@@ -21,6 +21,7 @@ __all__ = [
     'FAULT_EXIT_CODE',
     'PARENT_ENV',
     'TEARDOWN_EXIT_CODE',
+    'TEARDOWN_SIGNAL',
     'TEARDOWN_LIMIT_S',
     'NodeFault',
     'spin',
@@ -46,6 +47,8 @@ TEARDOWN_LIMIT_S = 5.0
 #: Exit code of a node whose work ended cleanly but whose teardown passed
 #: :data:`TEARDOWN_LIMIT_S` (its stacks are in its log): ``mmr run`` warns, and does not fail.
 TEARDOWN_EXIT_CODE = 4
+#: The return code of a node ended in a teardown stuck with the GIL held (see :func:`_teardown`).
+TEARDOWN_SIGNAL = -signal.SIGALRM
 
 
 class NodeFault(Exception):
@@ -159,7 +162,8 @@ def _teardown(node: Node, prog: str, fault: NodeFault | None) -> None:
     at once (``os._exit``) with :data:`TEARDOWN_EXIT_CODE`; a node that had failed already
     prints its ``fault`` line last (what ``mmr run`` quotes) and keeps
     :data:`FAULT_EXIT_CODE`. Should the stuck call hold the GIL, so that no Python thread runs,
-    faulthandler's C timer ends the process 2 s later with its stacks and exit code 1.
+    faulthandler's C timer prints the stacks 1 s later and SIGALRM ends the process 2 s later
+    (return code ``-SIGALRM``, :data:`TEARDOWN_SIGNAL`; a node that had failed: exit code 1).
     """
     done = threading.Event()
 
@@ -179,7 +183,17 @@ def _teardown(node: Node, prog: str, fault: NodeFault | None) -> None:
             os._exit(FAULT_EXIT_CODE)
         os._exit(TEARDOWN_EXIT_CODE)
 
-    faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + 2.0, exit=True)
+    if fault is None:
+        # A stuck call that holds the GIL lets no Python thread run: faulthandler's C timer
+        # dumps the stacks 1 s past the limit and the kernel ends the process 1 s later by
+        # SIGALRM (default action, no Python needed), which ``mmr run`` reads as the same
+        # stuck teardown as TEARDOWN_EXIT_CODE (CI, a loaded machine: faulthandler's exit 1
+        # made a finished run fail).
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + 1.0, exit=False)
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.setitimer(signal.ITIMER_REAL, TEARDOWN_LIMIT_S + 2.0)
+    else:  # a node that failed already keeps failing: faulthandler ends it with exit code 1
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + 2.0, exit=True)
     threading.Thread(target=watch, name='teardown_limit', daemon=True).start()
     try:
         node.destroy_node()
@@ -187,3 +201,5 @@ def _teardown(node: Node, prog: str, fault: NodeFault | None) -> None:
     finally:
         done.set()
         faulthandler.cancel_dump_traceback_later()
+        if fault is None:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from mmr_ros.node_main import FAULT_EXIT_CODE, STACKS_SIGNAL, TEARDOWN_EXIT_CODE
+from mmr_ros.node_main import FAULT_EXIT_CODE, STACKS_SIGNAL, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL
 
 pytestmark = pytest.mark.system
 
@@ -90,14 +90,14 @@ nm.spin_node(make, 'stuck_probe')
     ('how', 'code', 'says'),
     [
         ('released', TEARDOWN_EXIT_CODE, 'teardown did not end within 0.5 s'),
-        ('gil', 1, 'Timeout (0:00:02'),
+        ('gil', TEARDOWN_SIGNAL, 'Timeout (0:00:01'),
         ('fault', FAULT_EXIT_CODE, 'teardown did not end within 0.5 s'),
     ],
 )
 def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, code, says):
     """A teardown that hangs ends the process past TEARDOWN_LIMIT_S: exit code 4 (``mmr run``
-    warns) with a message and the stuck stack, or, if the stuck call holds the GIL,
-    faulthandler's own timer 2 s later with exit code 1."""
+    warns) with a message and the stuck stack, or, if the stuck call holds the GIL, the stacks
+    from faulthandler's timer 1 s later and SIGALRM 2 s later (``mmr run`` warns the same)."""
     log = tmp_path / 'node.log'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     with open(log, 'w') as fh:
