@@ -383,9 +383,10 @@ def test_garbage_frames_are_counted_and_dropped(rig):
 
 def test_watchdog_stops_motors(rig):
     probe, radio, bus = rig['probe'], rig['radio'], rig['bus']
-    probe.run(0.5, TAU)
     board = radio.boards[ADDR]
-    assert board.enabled and board.right.speed_sp > 0.0
+    # Commands at 50 Hz until the board drives (a wait that follows progress: on the loaded
+    # machine a gap of the probe's publishing beyond the 0.1 s watchdog trips it on the way).
+    assert probe.wait_for(lambda: board.enabled and board.right.speed_sp > 0.0, 5.0, TAU)
     probe.run(0.6)  # no commands: 0.1 s watchdog
     assert board.commands[-1].enable is False
     assert board.right.speed_sp == 0.0 and board.left.speed_sp == 0.0
@@ -393,9 +394,8 @@ def test_watchdog_stops_motors(rig):
         assert bus.servos[i].word(71) & mx64.MAGNITUDE_MAX == 0
     s = diag(probe.diag[-1], 'mmr1/command')
     assert int(value(s, 'watchdog_trips')) >= 1
-    # Fresh commands resume.
-    probe.run(0.5, TAU)
-    assert board.commands[-1].enable is True
+    # Fresh commands resume (CI29: 0.5 s of them was not enough once on the loaded machine).
+    assert probe.wait_for(lambda: board.commands[-1].enable is True, 5.0, TAU)
 
 
 def test_servo_overload_faults_and_disables_the_arm(rig):

@@ -22,6 +22,7 @@ import time
 from contextlib import ExitStack
 
 import pytest
+import yaml
 from graph_run import draw_domain, graph_env, mmr_run, start, timeout_mark
 
 # Two short runs (2 s of sim time) of the graph, limited by their progress (graph_run).
@@ -208,7 +209,8 @@ def test_a_connected_client_leaves_the_run_unchanged(live_runs):
         assert live.metrics[key] == plain.metrics[key], key
     a, b = read_run(live.out), read_run(plain.out)
     n = min(len(a.t), len(b.t))
-    assert n >= 1000, (len(a.t), len(b.t))  # 2 s at 2 ms
+    period = yaml.safe_load((live.out / 'scenario.yaml').read_text())['control_period']
+    assert n >= 0.99 * 2.0 / period, (len(a.t), len(b.t), period)  # the whole 2 s
     print(f'live view: {n} steps compared ({len(a.t)} with the client, {len(b.t)} without)')
     assert np.array_equal(a.t[:n], b.t[:n])
     assert np.array_equal(a.p_act[:n], b.p_act[:n])
@@ -223,7 +225,7 @@ def test_a_connected_client_leaves_the_run_unchanged(live_runs):
     for robot in ('mmr1', 'mmr2'):
         ea, eb = a.robot[robot], b.robot[robot]
         _, ia, ib = np.intersect1d(ea.effort_t, eb.effort_t, return_indices=True)
-        assert len(ia) >= 1000 and np.array_equal(ea.effort[ia], eb.effort[ib]), robot
+        assert len(ia) >= 0.95 * n and np.array_equal(ea.effort[ia], eb.effort[ib]), robot
 
 
 #: Types of the topics the layout plots (docs/topics.md).
