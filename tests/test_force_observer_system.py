@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from graph_run import timeout_mark
 
+from mmr_ros.node_main import TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL
+
 # Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
 # progress (graph_run); pytest-timeout a backstop behind that, for the two runs of ``runs``.
 pytestmark = [pytest.mark.system, timeout_mark(runs=2)]
@@ -118,7 +120,9 @@ def test_the_estimate_follows_the_measured_wrench(runs):
 
 def test_vdc_on_observed_wrenches_tracks_below_a_millimetre(runs):
     measured, observed = runs['measured'][1], runs['observer'][1]
-    assert observed['complete'] and all(c == 0 for c in observed['exit_codes'].values())
+    # 0, or a node ended in a stuck DDS teardown after its work (mmr run warns: docs/safety.md).
+    finished = (0, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL)
+    assert observed['complete'] and all(c in finished for c in observed['exit_codes'].values())
     assert observed['missed_commands_sim'] == 0
     print(
         f"position RMS: measured {measured['position_rms_m'] * 1e3:.3f} mm, "

@@ -125,8 +125,13 @@ def _env(domain: int) -> dict:
     )
 
 
+#: Domains of this module's rigs that are up: a fresh rig beside the module's must not share one
+#: (CI30: both probes on one domain, two publishers on /mmr1/effort_command, authority refused).
+_IN_USE: set[int] = set()
+
+
 def _domain() -> int:
-    return draw_domain({int(os.environ['ROS_DOMAIN_ID'])})  # not the session's
+    return draw_domain({int(os.environ['ROS_DOMAIN_ID']), *_IN_USE})  # not the session's
 
 
 @pytest.mark.parametrize(
@@ -165,6 +170,7 @@ def _rig(tmp_path_factory):
     radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
     base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
     domain = _domain()
+    _IN_USE.add(domain)
     env = _env(domain)
     tmp = tmp_path_factory.mktemp('hw')
     log = tmp / 'hw.log'
@@ -244,6 +250,7 @@ def _rig(tmp_path_factory):
     probe.ex.shutdown(timeout_sec=1.0)
     probe.destroy_node()
     rclpy.shutdown(context=ctx)
+    _IN_USE.discard(domain)
     base_dev.close()
     dxl_dev.close()
 
