@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from mmr_control.model import MMRModel
+from mmr_control.rotations import rot_z
 from mmr_control.spatial import cross
 from mmr_control.trajectory import ObjectTrajectory
 from mmr_description import ACTUATED_JOINTS, ARM_JOINTS
@@ -66,11 +67,8 @@ class Infeasible:
 def _grasp_twist(sample, oMg: pin.SE3, R_hand: np.ndarray) -> np.ndarray:
     """The desired twist of a point-and-frame fixed to the object, ``[v; ω]`` expressed in the
     frame ``R_hand`` (the integrated hand's orientation)."""
-    beta, dbeta = float(sample.x[3]), float(sample.dx[3])
-    c, s = math.cos(beta), math.sin(beta)
-    R_o = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    r = R_o @ oMg.translation
-    omega = np.array([0.0, 0.0, dbeta])
+    r = rot_z(float(sample.x[3])) @ oMg.translation
+    omega = np.array([0.0, 0.0, float(sample.dx[3])])
     v = np.asarray(sample.dx[:3], dtype=float) + cross(omega, r)
     return np.concatenate([R_hand.T @ v, R_hand.T @ omega])
 
@@ -152,8 +150,7 @@ def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vm
     for k in range(n + 1):
         t = min(k * step, t_end)
         sample = trajectory.sample(t)
-        beta = float(sample.x[3])
-        oMo = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, beta), np.asarray(sample.x[:3], dtype=float))
+        oMo = pin.SE3(rot_z(float(sample.x[3])), np.asarray(sample.x[:3], dtype=float))
         J, oMf = model.grasp_jacobian_and_placement(q)
         err = pin.log6(oMf.actInv(oMo * oMg)).vector  # hand → desired, in the hand frame
         off = np.linalg.norm(err[:3]) > MAX_POSE_ERROR or np.linalg.norm(err[3:]) > MAX_POSE_ERROR
