@@ -11,6 +11,7 @@ must put the object there). The emulated arms carry no object: tracking is not t
 import contextlib
 import json
 import math
+import statistics
 import threading
 import time
 from pathlib import Path
@@ -230,14 +231,18 @@ def _run_ch4_exp(tmp_path, ros_env, ros_domain_id, scenario, hw_yaml, radio, bus
     _check_odom_frames(out / 'bag', list(ADDRS))
 
     # Link utilisation in /diagnostics, against the documented budget (docs/hw_protocol.md:
-    # N = 2 at 20 Hz, 31 % air, 14 % UART unescaped, 27 % all escaped). The last full window
-    # of the run: the one before the last message (the last may be cut by the shutdown).
+    # N = 2 at 20 Hz, 31 % air, 14 % UART unescaped, 27 % all escaped). Each message gives the
+    # rates over the window since the one before; the median over the full windows (not the
+    # first, not the last, which the shutdown may cut). One window alone can carry the frames a
+    # late read on the loaded machine moved out of the window before (CI: one at 1.107 of the
+    # budget); the median cannot.
     radios = [a for a in probe.diag if any(s.name == 'hw/base_radio' for s in a.status)]
     assert len(radios) >= 4, f'{len(radios)} diagnostics in {wall:.1f} s'
-    v = _values(radios[-2], 'hw/base_radio')
+    windows = [_values(a, 'hw/base_radio') for a in radios[1:-1]]
+    v = windows[-1]
     plan = budget(2, BASE_RATE)
-    air = float(v['air_utilisation_estimate'])
-    serial = float(v['serial_utilisation_max'])
+    air = statistics.median(float(w['air_utilisation_estimate']) for w in windows)
+    serial = statistics.median(float(w['serial_utilisation_max']) for w in windows)
     assert float(v['air_utilisation_budget']) == pytest.approx(plan.air_share, rel=1e-4)
     assert int(v['robots']) == 2 and int(v['host_radios']) == 1
     # Timers jitter and the shared cores are busy: within 0.7..1.1 of the budget's figures.
@@ -245,7 +250,8 @@ def _run_ch4_exp(tmp_path, ros_env, ros_domain_id, scenario, hw_yaml, radio, bus
     assert 0.7 * plan.serial_share <= serial <= 1.1 * plan.serial_share_escaped_worst, v
     cyc = _values(radios[-2], 'hw/bus_cycle')
     print(
-        f'\nhw system run: wall {wall:.1f} s; air {100 * air:.1f} % (budget '
+        f'\nhw system run: wall {wall:.1f} s; air {100 * air:.1f} % median of '
+        f'{[round(100 * float(w["air_utilisation_estimate"]), 1) for w in windows]} (budget '
         f'{100 * plan.air_share:.1f} %), UART {100 * serial:.1f} % (budget '
         f'{100 * plan.serial_share:.1f} %, escaped worst '
         f'{100 * plan.serial_share_escaped_worst:.1f} %); bus cycles {cyc["cycles_per_s"]}/s '
