@@ -16,21 +16,13 @@ import pathlib
 
 import pytest
 import yaml
-from graph_run import mmr_run, timeout_mark
+from graph_run import timeout_mark
 
 from mmr_control.laws import REGISTRY
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'mmr_bringup' / 'scenarios'
 CH4_PAIR = ('vdc', 'computed_torque')
-
-
-def _run(args: list[str], out: pathlib.Path, env: dict) -> dict:
-    proc = mmr_run(['run', *args, '--no-record', '--out', str(out)], env)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    metrics = json.loads((out / 'metrics.json').read_text())
-    print(f'\n{" ".join(args)}: ' + json.dumps({k: metrics.get(k) for k in _KEYS}))
-    return metrics
 
 
 _KEYS = (
@@ -83,15 +75,21 @@ def test_every_law_carries_the_ch4_object(law, ch4_law_runs):
     assert m['grasp_error_max_m'] < 1e-3, m
 
 
-def test_internal_force_control_holds_the_internal_force_fig_5_13(tmp_path, ros_env):
-    on = _run(['ch5_sim2', '--law', 'vdc_lyapunov', '--duration', '8'], tmp_path / 'on', ros_env)
+def test_internal_force_control_holds_the_internal_force_fig_5_13(tmp_path, graph_runs):
     d = yaml.safe_load((SCENARIOS / 'ch5_sim2.yaml').read_text())
     assert d['internal_force']['lambda_d'] == [5.0, 0.0, 0.0]
     d['internal_force']['enabled'] = False
     off_yaml = tmp_path / 'ch5_sim2_off.yaml'
     off_yaml.write_text(yaml.safe_dump(d))
-    args = [str(off_yaml), '--law', 'vdc_lyapunov', '--duration', '8']
-    off = _run(args, tmp_path / 'off', ros_env)
+    args = ('--law', 'vdc_lyapunov', '--duration', '8', '--no-record')
+    runs = graph_runs.get_many(
+        {'on': ('ch5_sim2', *args), 'off': (str(off_yaml), *args)}, parallel=PARALLEL
+    )
+    for name, r in runs.items():
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        shown = {k: r.metrics.get(k) for k in _KEYS}
+        print(f'\nch5_sim2 internal force {name}: ' + json.dumps(shown))
+    on, off = runs['on'].metrics, runs['off'].metrics
     # Fig. 5.9: the position is as good either way ...
     assert on['position_rms_m'] < 0.005 and off['position_rms_m'] < 0.005
     assert off['position_rms_m'] < 1.5 * on['position_rms_m'] + 2e-4

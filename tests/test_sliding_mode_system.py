@@ -15,46 +15,32 @@ long ch4_sim runs of the three laws are in test_laws_system.
 """
 
 import json
-import pathlib
 
 import pytest
-from graph_run import graph_env, mmr_run, timeout_mark
+from graph_run import timeout_mark
 
 LAWS = ('sliding_mode', 'sliding_mode_conventional', 'sliding_mode_wang')
 DURATION = '6'
 
+#: Runs at a time (a lockstep graph waits on its own round trips: test_laws_system).
+PARALLEL = 2
+
 # Runs of the graph limited by their progress (graph_run); pytest-timeout a backstop behind
-# that, for the three runs of ch7_runs.
-pytestmark = [pytest.mark.system, timeout_mark(runs=len(LAWS))]
-
-
-def _run(law: str, out: pathlib.Path, env: dict) -> dict:
-    proc = mmr_run(
-        [
-            'run',
-            'ch7_sim_slow',
-            '--law',
-            law,
-            '--duration',
-            DURATION,
-            '--no-record',
-            '--out',
-            str(out),
-        ],
-        env,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    m = json.loads((out / 'metrics.json').read_text())
-    keys = ('position_rms_m', 'position_max_m', 'control_chatter_nm', 'grasp_error_max_m')
-    print(f'\n{law}: ' + json.dumps({k: m.get(k) for k in keys}))
-    return m
+# that, for the runs of ch7_runs, PARALLEL at a time.
+pytestmark = [pytest.mark.system, timeout_mark(runs=-(-len(LAWS) // PARALLEL))]
 
 
 @pytest.fixture(scope='module')
-def ch7_runs(tmp_path_factory):
+def ch7_runs(graph_runs):
+    """The three laws on ch7_sim_slow, PARALLEL at a time: ``{law: metrics}``."""
+    args = ('--duration', DURATION, '--no-record')
+    jobs = {law: ('ch7_sim_slow', '--law', law, *args) for law in LAWS}
     runs = {}
-    for law in LAWS:
-        runs[law] = _run(law, tmp_path_factory.mktemp(law) / 'run', graph_env())
+    for law, r in graph_runs.get_many(jobs, parallel=PARALLEL).items():
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        keys = ('position_rms_m', 'position_max_m', 'control_chatter_nm', 'grasp_error_max_m')
+        print(f'\n{law}: ' + json.dumps({k: r.metrics.get(k) for k in keys}))
+        runs[law] = r.metrics
     return runs
 
 
