@@ -21,7 +21,7 @@ from typing import Any
 import yaml
 
 from mmr_control.formation_config import FormationConfigError, FormationScenario
-from mmr_control.placement import Placement, feasible_start_placements
+from mmr_control.placement import Placement, feasible_start_placements, start_velocities
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import LINKS
 from mmr_ros.param_spec import load_spec
@@ -144,11 +144,21 @@ def _scales(truth: Mapping[str, Any], kind: str, robot: str) -> list[float]:
     return [float(table.get(f'{robot}/{link}', table.get(link, 1.0))) for link in LINKS]
 
 
+#: The last scenario :func:`placements` solved and its starts (a run's world and its hw node
+#: both need them: solved and said once).
+_LAST_PLACEMENTS: tuple[Scenario, list[Placement]] | None = None
+
+
 def placements(scenario: Scenario) -> list[Placement]:
     """Every robot's start (platform pose, arm angles) for the scenario: the one solve, checked
-    along the whole trajectory (joint limits, rates, singularity: mmr_control.feasibility).
-    A robot whose default start cannot follow gets another stance or heading where one can,
-    said on stderr; where none can, ValueError names the robot, the instant and the limit."""
+    along the whole trajectory (joint limits, rates, singularity, the platforms' footprints:
+    mmr_control.feasibility). A robot whose default start cannot follow gets another stance or
+    heading where one can, said on stderr; where none can, ValueError names the robot, the
+    instant and the limit. The scenario is frozen: asked again for the same one, the same
+    starts (solved once)."""
+    global _LAST_PLACEMENTS
+    if _LAST_PLACEMENTS is not None and _LAST_PLACEMENTS[0] is scenario:
+        return list(_LAST_PLACEMENTS[1])
     chosen, notes = feasible_start_placements(
         scenario.params,
         scenario.trajectory(),
@@ -158,7 +168,8 @@ def placements(scenario: Scenario) -> list[Placement]:
     )
     for note in notes:
         print(f'mmr: start of {note}', file=sys.stderr)
-    return chosen
+    _LAST_PLACEMENTS = (scenario, chosen)
+    return list(chosen)
 
 
 def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:
@@ -168,12 +179,26 @@ def sim_world(scenario: Scenario, starts: list[Placement]) -> dict[str, Any]:
     is not in the world (the sim's ``control_period`` and ``physics_rate_hz`` parameters).
     """
     world = copy.deepcopy(dict(scenario.world))
+    in_motion = world.pop('start_in_motion', False)
+    if not isinstance(in_motion, bool):
+        raise ScenarioError(
+            f'{scenario.source}: world.start_in_motion: expected true or false, got {in_motion!r}'
+        )
     world['params'] = scenario.params
     world['object'] = {'pose': scenario.object_start_pose()}
     world['robots'] = [
         {'name': r.name, 'grasp': list(r.grasp), 'base': list(p.base), 'q_arm': list(p.q_arm)}
         for r, p in zip(scenario.robots, starts, strict=True)
     ]
+    if in_motion:
+        # The team already moving as the trajectory asks at t = 0 (docs/scenarios.md).
+        twist, robots = start_velocities(
+            scenario.params, scenario.trajectory(), [r.grasp for r in scenario.robots], starts
+        )
+        world['object']['twist'] = twist
+        for entry, (base_velocity, rates) in zip(world['robots'], robots, strict=True):
+            entry['base_velocity'] = base_velocity
+            entry['joint_velocities'] = rates
     return world
 
 
@@ -320,6 +345,11 @@ def node_specs(
             'control_rate': 1.0 / period,
             'grasps': [float(v) for r in scenario.robots for v in r.grasp],
         }
+        if scenario.world.get('start_in_motion'):
+            raise ScenarioError(
+                f'{scenario.source}: world.start_in_motion: the robots start at rest on the '
+                'hardware (a start in motion is for the simulation)'
+            )
         for p in placements(scenario):
             hw[f'{p.name}.initial_pose'] = list(p.base)
         if hw_config is not None:

@@ -112,8 +112,11 @@ def test_the_start_placement_puts_every_hand_on_its_grasp(tmp_path):
         oMg = pin.SE3(pin.rpy.rpyToMatrix(*r.grasp[3:]), np.array(r.grasp[:3]))
         err = pin.log6(model.frame_placement('grasp', q).inverse() * (wMo * oMg)).vector
         assert np.linalg.norm(err) < 1e-8
-        # By default the platforms face away from the direction of travel (+x here).
-        assert math.cos(p.base[2]) == pytest.approx(-1.0, abs=0.2)
+        # By default the platforms face away from the direction of travel (+x here); mmr2's
+        # default start has its footprint over mmr1's, so mmr2 is turned by π
+        # (test_feasibility).
+        facing = 1.0 if r.name == 'mmr2' else -1.0
+        assert math.cos(p.base[2]) == pytest.approx(facing, abs=0.2)
     # The sim's world is the same placement, and the sim's loader accepts it.
     world = sim_world(sc, starts)
     assert [r['base'] for r in world['robots']] == [list(p.base) for p in starts]
@@ -138,6 +141,31 @@ def test_hw_backend_runs_on_timers_and_wall_time(tmp_path):
     assert node_specs(sc, realtime=True)[0].parameters['mode'] == 'realtime'
     with pytest.raises(ValueError, match="backend must be one of"):
         node_specs(sc, backend='gazebo')
+
+
+def test_a_hw_run_solves_the_starts_once(tmp_path, monkeypatch):
+    # The world and the hw node's initial poses come from one solve (it checks the whole
+    # trajectory for every start it tries: seconds for three robots).
+    import mmr_bringup.graph as graph
+
+    calls = []
+    solve = graph.feasible_start_placements
+    monkeypatch.setattr(
+        graph, 'feasible_start_placements', lambda *a, **k: calls.append(1) or solve(*a, **k)
+    )
+    sc = Scenario.load(scenario_path('ch4_exp'))
+    specs, _ = write_run_files(
+        sc, tmp_path, lambda w: node_specs(sc, backend='hw', hw_config=tmp_path / 'hw.yaml')
+    )
+    world = yaml.safe_load((tmp_path / 'params.yaml').read_text())['/hw']['ros__parameters']
+    assert len(calls) == 1
+    starts = graph.placements(sc)
+    assert len(calls) == 1
+    for p in starts:
+        assert world[f'{p.name}.initial_pose'] == pytest.approx(list(p.base))
+    # Another scenario (a new object, though equal) is solved again.
+    graph.placements(Scenario.load(scenario_path('ch4_exp')))
+    assert len(calls) == 2
 
 
 def test_ros_args_are_what_ros2_run_takes(tmp_path):

@@ -9,9 +9,12 @@ one motion the grasp does not fix is the platform heading (the configuration has
 robot from its start :class:`~mmr_control.placement.Placement`, with a little pose feedback
 (closed-loop inverse kinematics) so the numerical drift stays small, and reports the first
 instant a robot leaves what it can do: an arm joint beyond its limit, a joint or wheel rate
-beyond its limit, the grasp Jacobian near singular, or the hand unable to follow. It is the
-desired motion, not the controlled one: a trajectory it refuses cannot be carried by any law;
-one it passes can still be lost by a law. No rclpy.
+beyond its limit, the grasp Jacobian near singular, or the hand unable to follow; and, for the
+team, the first instant two platforms' footprints (chassis, wheels and casters: the rectangle of
+:func:`platform_footprint`) come closer than PLATFORM_CLEARANCE. It is the desired motion, not
+the controlled one: a trajectory it refuses cannot be carried by any law; one it passes can
+still be lost by a law. Not checked: an arm against another robot, the object against a
+platform. No rclpy.
 """
 
 from __future__ import annotations
@@ -27,12 +30,16 @@ from mmr_control.model import MMRModel
 from mmr_control.rotations import rot_z
 from mmr_control.spatial import cross
 from mmr_control.trajectory import ObjectTrajectory
-from mmr_description import ACTUATED_JOINTS, ARM_JOINTS
+from mmr_description import ACTUATED_JOINTS, ARM_JOINTS, parameters
 
 __all__ = [
     'Infeasible',
     'check_robot',
     'check_trajectory',
+    'first_overlap',
+    'grasp_twist',
+    'platform_footprint',
+    'PLATFORM_CLEARANCE',
     'CHECK_STEP',
     'MIN_SIGMA',
     'MAX_POSE_ERROR',
@@ -50,6 +57,8 @@ MAX_POSE_ERROR = 0.01
 FOLLOW_TIME = 0.2
 #: Margin kept from an arm joint's position limit [rad].
 LIMIT_MARGIN = 0.0
+#: Least distance kept between two platforms' footprints [m].
+PLATFORM_CLEARANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -64,7 +73,7 @@ class Infeasible:
         return f'{self.robot} at t = {self.t:.2f} s: {self.what}'
 
 
-def _grasp_twist(sample, oMg: pin.SE3, R_hand: np.ndarray) -> np.ndarray:
+def grasp_twist(sample, oMg: pin.SE3, R_hand: np.ndarray) -> np.ndarray:
     """The desired twist of a point-and-frame fixed to the object, ``[v; ω]`` expressed in the
     frame ``R_hand`` (the integrated hand's orientation)."""
     r = rot_z(float(sample.x[3])) @ oMg.translation
@@ -105,12 +114,96 @@ def check_trajectory(
     """
     model = model or MMRModel.from_parameter_set(params)
     first: Infeasible | None = None
+    tracks = []
     for name, g, pl in zip(names, grasps, placements, strict=True):
-        t_end = trajectory.duration if first is None else min(trajectory.duration, first.t)
-        found = check_robot(model, trajectory, name, g, pl, step=step, until=t_end)
+        track: list = []
+        found = check_robot(model, trajectory, name, g, pl, step=step, track=track)
+        tracks.append(track)
         if found is not None and (first is None or found.t < first.t):
             first = found
+    hit = first_overlap(platform_footprint(params), list(names), tracks)
+    if hit is not None and (first is None or hit.t < first.t):
+        first = hit
     return first
+
+
+def platform_footprint(params: str) -> np.ndarray:
+    """What a platform covers on the ground, in its own frame {v}: rectangles ``[[x_min, x_max,
+    y_min, y_max], ...]`` [m] around the chassis box, each driven wheel and each caster of the
+    parameter set ``params`` (mmr_description), shape (k, 4)."""
+    d = parameters(params)
+    box, centre = d['platform']['box_size'], d['platform']['box_center']
+    r, b, w = d['wheel']['radius'], d['wheel']['half_track'], d['wheel']['width']
+    rc = d['caster']['radius']
+    out = [
+        [
+            centre[0] - box[0] / 2,
+            centre[0] + box[0] / 2,
+            centre[1] - box[1] / 2,
+            centre[1] + box[1] / 2,
+        ],
+        [-r, r, b - w / 2, b + w / 2],
+        [-r, r, -b - w / 2, -b + w / 2],
+    ]
+    out += [[cx - rc, cx + rc, cy - rc, cy + rc] for cx, cy in d['caster']['positions']]
+    return np.array(out, dtype=float)
+
+
+def _corners(footprint: np.ndarray, x: float, y: float, phi: float) -> np.ndarray:
+    """The rectangles' corners in the world, shape (k, 4, 2)."""
+    x0, x1, y0, y1 = footprint.T
+    local = np.stack(
+        [
+            np.stack([x0, y0], -1),
+            np.stack([x1, y0], -1),
+            np.stack([x1, y1], -1),
+            np.stack([x0, y1], -1),
+        ],
+        axis=1,
+    )
+    c, s = math.cos(phi), math.sin(phi)
+    return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Least separation [m] between two sets of rectangles (k, 4, 2) and (l, 4, 2): per pair the
+    separating axis theorem over both rectangles' edge normals (> 0 apart, <= 0 overlapping),
+    then the smallest over the pairs."""
+    A = np.repeat(a, len(b), axis=0)  # (k l, 4, 2)
+    B = np.tile(b, (len(a), 1, 1))
+    edges = np.concatenate([A[:, [1, 2]] - A[:, [0, 1]], B[:, [1, 2]] - B[:, [0, 1]]], axis=1)
+    n = np.stack([-edges[..., 1], edges[..., 0]], -1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)  # (k l, 4, 2): two normals per rectangle
+    pa = np.einsum('pvd,pnd->pnv', A, n)  # projections (k l, normals, vertices)
+    pb = np.einsum('pvd,pnd->pnv', B, n)
+    sep = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))  # per normal
+    return float(sep.max(-1).min())
+
+
+def first_overlap(
+    footprint: np.ndarray, names: Sequence[str], tracks: Sequence[Sequence[tuple]]
+) -> Infeasible | None:
+    """The first instant two platforms come closer than PLATFORM_CLEARANCE, or None.
+
+    ``tracks[i]`` is robot i's ``[(t, x, y, φ), ...]`` on a common time grid (:func:`check_robot`'s
+    ``track``); a track that ends early (its robot's own violation) is compared while it lasts.
+    """
+    n = min((len(t) for t in tracks), default=0)
+    for k in range(n):
+        for i in range(len(tracks)):
+            for j in range(i + 1, len(tracks)):
+                ti, xi, yi, pi = tracks[i][k]
+                _, xj, yj, pj = tracks[j][k]
+                gap = _gap(_corners(footprint, xi, yi, pi), _corners(footprint, xj, yj, pj))
+                if gap < PLATFORM_CLEARANCE:
+                    where = 'at the start' if k == 0 else 'on the way'
+                    return Infeasible(
+                        names[i],
+                        ti,
+                        f'its platform and that of {names[j]} overlap {where} '
+                        f'({1e3 * gap:.0f} mm apart, {1e3 * PLATFORM_CLEARANCE:.0f} mm needed)',
+                    )
+    return None
 
 
 def check_robot(
@@ -122,9 +215,12 @@ def check_robot(
     *,
     step: float = CHECK_STEP,
     until: float | None = None,
+    track: list | None = None,
 ) -> Infeasible | None:
     """One robot of :func:`check_trajectory` (each robot's kinematics is its own: the object's
-    desired motion fixes its hand), up to ``until`` [s] (default: the whole trajectory)."""
+    desired motion fixes its hand), up to ``until`` [s] (default: the whole trajectory). With
+    ``track`` (a list), the platform pose ``(t, x, y, φ)`` of every step is appended to it, up
+    to the first violation."""
     if not (math.isfinite(step) and step > 0.0):
         raise ValueError(f'step must be a positive number of seconds, got {step!r}')
     m, S = model.model, model.velocity_map(model.configuration([0, 0, 0], [0] * 6))
@@ -137,11 +233,12 @@ def check_robot(
     oMg = pin.SE3(pin.rpy.rpyToMatrix(*grasp[3:]), np.array(grasp[:3], dtype=float))
     q = model.configuration(placement.base, (0.0, 0.0, *placement.q_arm))
     t_end = trajectory.duration if until is None else min(until, trajectory.duration)
-    found = _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax)
+    track = [] if track is None else track
+    found = _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax, track)
     return None if found is None else Infeasible(name, *found)
 
 
-def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax):
+def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax, track):
     """Integrate one robot; ``(t, what)`` at its first violation, or None."""
     m = model.model
     names = ACTUATED_JOINTS
@@ -150,6 +247,8 @@ def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vm
     for k in range(n + 1):
         t = min(k * step, t_end)
         sample = trajectory.sample(t)
+        base, _ = model.split_configuration(q)
+        track.append((t, float(base[0]), float(base[1]), float(base[2])))
         oMo = pin.SE3(rot_z(float(sample.x[3])), np.asarray(sample.x[:3], dtype=float))
         J, oMf = model.grasp_jacobian_and_placement(q)
         err = pin.log6(oMf.actInv(oMo * oMg)).vector  # hand → desired, in the hand frame
@@ -173,7 +272,7 @@ def _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vm
         # The desired twist at the middle of the step (second-order accurate in the step).
         h = min((k + 1) * step, t_end) - t
         mid = trajectory.sample(t + 0.5 * h) if h > 0.0 else sample
-        eta = np.linalg.solve(J, _grasp_twist(mid, oMg, oMf.rotation) + _K_POSE * err)
+        eta = np.linalg.solve(J, grasp_twist(mid, oMg, oMf.rotation) + _K_POSE * err)
         fast = np.flatnonzero(np.abs(eta) > vmax)
         if fast.size:
             j = int(fast[0])

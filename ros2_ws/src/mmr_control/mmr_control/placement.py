@@ -11,6 +11,7 @@ the same numbers. No rclpy.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from mmr_control.feasibility import check_robot
+from mmr_control.feasibility import check_robot, first_overlap, grasp_twist, platform_footprint
 from mmr_control.model import MMRModel
 from mmr_control.trajectory import ObjectTrajectory
 
@@ -27,6 +28,7 @@ __all__ = [
     'feasible_start_placements',
     'start_headings',
     'start_placements',
+    'start_velocities',
     'travel_heading',
 ]
 
@@ -169,8 +171,10 @@ def feasible_start_placements(
 
     Per robot, in order: the default start (:func:`start_headings`, the arm's usual stance);
     the arm folded with the platform nearer; then, only where the scenario gives no heading,
-    both stances with the platform turned by π. The first from which the robot can follow the
-    object's desired motion to the end is chosen.
+    both stances with the platform turned by π. A robot's start is feasible when from it the
+    robot can follow the object's desired motion to the end; the team's, when besides no two
+    platforms overlap along the way (:func:`~mmr_control.feasibility.first_overlap`). The first
+    feasible combination in that order (robot 1's choice varying slowest) is chosen.
 
     Returns
     -------
@@ -180,14 +184,17 @@ def feasible_start_placements(
     Raises
     ------
     ValueError
-        If some robot has no feasible start: the message names the robot and, for its default
-        start, when and why it fails.
+        If some robot has no feasible start (the message names the robot and, for its default
+        start, when and why it fails), or no combination keeps the platforms apart.
     """
     model = model or MMRModel.from_parameter_set(params)
     default = start_headings(trajectory, headings, grasps)
     x0 = trajectory.start().x
     pose = [float(x0[0]), float(x0[1]), float(x0[2]), 0.0, 0.0, float(x0[3])]
-    out, notes = [], []
+    # Per robot: its feasible starts in order of preference [(label, placement, track)], and
+    # why the ones before each failed.
+    options: list[list[tuple[str, Placement, list]]] = []
+    failures: list[list[str]] = []
     for name, g, h, given in zip(names, grasps, default, headings, strict=True):
         turned = math.atan2(math.sin(h + math.pi), math.cos(h + math.pi))
         tries = [(h, _ARM_GUESS, 'default'), (h, _ARM_GUESS_FOLDED, 'arm folded')]
@@ -196,22 +203,73 @@ def feasible_start_placements(
                 (turned, _ARM_GUESS, 'platform turned by pi'),
                 (turned, _ARM_GUESS_FOLDED, 'platform turned by pi, arm folded'),
             ]
-        failures = []
+        mine, why = [], []
         for heading, guess, label in tries:
             try:
                 placement = _solve(model, pose, name, g, heading, guess)
             except ValueError as e:
-                failures.append(f'{label}: {e}')
+                why.append(f'{label}: {e}')
                 continue
-            problem = check_robot(model, trajectory, name, g, placement)
+            track: list = []
+            problem = check_robot(model, trajectory, name, g, placement, track=track)
             if problem is None:
-                out.append(placement)
-                if failures:
-                    notes.append(f'{name}: start {label} ({failures[0]})')
-                break
-            failures.append(f'{label}: {problem}')
-        else:
+                mine.append((label, placement, track))
+            else:
+                why.append(f'{label}: {problem}')
+        if not mine:
             raise ValueError(
-                f'{name}: no start from which it can follow the trajectory; ' + '; '.join(failures)
+                f'{name}: no start from which it can follow the trajectory; ' + '; '.join(why)
             )
-    return out, notes
+        options.append(mine)
+        failures.append(why)
+    footprint = platform_footprint(params)
+    clash = None
+    for combo in itertools.product(*options):
+        hit = first_overlap(footprint, list(names), [track for _, _, track in combo])
+        if hit is None:
+            notes = [
+                f'{name}: start {label} ({why[0] if why else f"with its default: {clash}"})'
+                for name, (label, _, _), why in zip(names, combo, failures, strict=True)
+                if label != 'default'
+            ]
+            return [placement for _, placement, _ in combo], notes
+        clash = clash or str(hit)
+    raise ValueError(
+        'no combination of the robots\' feasible starts keeps their platforms apart; with '
+        f'each robot\'s first feasible start: {clash}'
+    )
+
+
+def start_velocities(
+    params: str,
+    trajectory: ObjectTrajectory,
+    grasps: Sequence[Sequence[float]],
+    starts: Sequence[Placement],
+    *,
+    model: MMRModel | None = None,
+) -> tuple[list[float], list[tuple[list[float], list[float]]]]:
+    """The team already moving as the trajectory asks at t = 0 (a run that starts in motion).
+
+    The object's twist is the trajectory's ẋ_od(0); each robot's η follows from its hand held
+    on the object, η = J⁻¹ ^TicV^d (4.9), as :mod:`mmr_control.feasibility` integrates it; the
+    platform's (v, ω) from its wheel rates (inverse of (3.2)).
+
+    Returns
+    -------
+    (object_twist, robots)
+        ``[vx, vy, vz, ωx, ωy, ωz]`` of the object frame's origin in the world [m/s, rad/s];
+        per robot ``([v, ω], joint rates in mmr_description.ACTUATED_JOINTS order)``.
+    """
+    model = model or MMRModel.from_parameter_set(params)
+    sample = trajectory.sample(0.0)
+    dx = np.asarray(sample.dx, dtype=float)
+    twist = [float(dx[0]), float(dx[1]), float(dx[2]), 0.0, 0.0, float(dx[3])]
+    out = []
+    for g, p in zip(grasps, starts, strict=True):
+        q = model.configuration(p.base, (0.0, 0.0, *p.q_arm))
+        J, oMf = model.grasp_jacobian_and_placement(q)
+        oMg = pin.SE3(pin.rpy.rpyToMatrix(*g[3:]), np.array(g[:3], dtype=float))
+        eta = np.linalg.solve(J, grasp_twist(sample, oMg, oMf.rotation))
+        v, w = model.wheel_rates_to_unicycle(eta[:2])
+        out.append(([float(v), float(w)], [float(e) for e in eta]))
+    return twist, out

@@ -258,8 +258,10 @@ class VelocityTrajectory(ObjectTrajectory):
         return v, a, j
 
     def sample(self, t: float) -> TrajectorySample:
-        if t <= 0.0 or t >= self.duration:
-            # Outside [0, T] the object rests at the end point (the thesis runs it over [0, T]).
+        if t < 0.0 or t >= self.duration:
+            # Outside [0, T) the object rests at the end point (the thesis runs it over [0, T]);
+            # at t = 0 it moves at the printed ẋ_od(0) (a run can start in motion,
+            # docs/scenarios.md).
             x = self._position(min(max(t, 0.0), self.duration))
             z = np.zeros(4)
             return TrajectorySample(float(t), x, z, z.copy(), z.copy())

@@ -85,6 +85,18 @@ def test_velocity_trajectory_matches_thesis_rates_and_integral():
     np.testing.assert_allclose(s.x, [xs, ys, 1.0, yaw], atol=1e-9)
 
 
+def test_velocity_trajectory_at_t_0_is_the_printed_velocity_and_at_rest_before():
+    traj = VelocityTrajectory([2, 0.5, 1, 0], 12.0)
+    # ẋ_od(0) = [cos(pi/2), sin(pi/2), 0, 1.01], ẍ_od(0) = [-1, 0, 0, 0] (u' = cos 0 = 1).
+    s0 = traj.sample(0.0)
+    np.testing.assert_allclose(s0.dx, [0.0, 1.0, 0.0, 1.01], atol=1e-15)
+    np.testing.assert_allclose(s0.ddx, [-1.0, 0.0, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(s0.x, [2, 0.5, 1, 0])
+    before = traj.sample(-1e-3)
+    np.testing.assert_allclose([before.dx, before.ddx], 0.0)
+    np.testing.assert_allclose(before.x, [2, 0.5, 1, 0])
+
+
 def test_velocity_trajectory_ramp_starts_at_rest_and_is_the_print_after_it():
     traj = VelocityTrajectory([2, 0.5, 1, 0], 12.0, scale=0.1, yaw_scale=0.1, ramp=2.0)
     _fd_check(traj, np.random.default_rng(2).uniform(0.01, 11.99, 15), h=1e-5, atol=1e-5)

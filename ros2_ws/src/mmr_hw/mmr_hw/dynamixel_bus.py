@@ -14,6 +14,7 @@ construction, and a TypeError from the SDK's call chain is turned into one too.
 """
 
 import importlib.metadata
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,13 @@ def check_sdk_version() -> str:
 
 #: Attempts of each torque-off write of :meth:`DynamixelBus.disable`.
 STOP_TRIES = 3
+#: Tries of each start-up read and write (:meth:`DynamixelBus.open`,
+#: :meth:`~DynamixelBus.enable_torque_mode`), waiting START_RETRY_WAIT × k [s] after the k-th
+#: failure: a servo (or an emulator on a loaded host: CI31 lost three reads of one servo in a
+#: row) answering after the SDK's packet timeout is not a missing servo; the next request
+#: clears the late bytes from the port first. At most 0.05 × (1 + 2 + 3 + 4) = 0.5 s per value.
+START_TRIES = 5
+START_RETRY_WAIT = 0.05
 
 
 @dataclass
@@ -147,7 +155,7 @@ class DynamixelBus:
         self.is_open = False
 
     # -- transport ---------------------------------------------------------------------------
-    def open(self, attempts: int = 3) -> None:
+    def open(self, attempts: int = START_TRIES) -> None:
         """Open the port and ping every servo (DynamixelCommError names a silent one).
 
         Each servo's model number is read up to ``attempts`` times, as the start-up writes
@@ -163,6 +171,7 @@ class DynamixelBus:
                 except DynamixelCommError:
                     if k == attempts - 1:
                         raise
+                    time.sleep(START_RETRY_WAIT * (k + 1))
             if model != mx64.MODEL_NUMBER_MX64:
                 raise DynamixelCommError(
                     f'servo {i}: model number {model}, expected MX-64 ({mx64.MODEL_NUMBER_MX64})'
@@ -201,7 +210,7 @@ class DynamixelBus:
         return value
 
     # -- modes -------------------------------------------------------------------------------
-    def enable_torque_mode(self, attempts: int = 3) -> None:
+    def enable_torque_mode(self, attempts: int = START_TRIES) -> None:
         """Goal Torque 0, Torque Control Mode Enable (70) = 1, Torque Enable (24) = 1.
 
         Each write is tried up to ``attempts`` times: a status packet lost once at start-up (bus
@@ -223,6 +232,7 @@ class DynamixelBus:
                     except DynamixelCommError:
                         if k == attempts - 1:
                             raise
+                        time.sleep(START_RETRY_WAIT * (k + 1))
 
     def broadcast_disable(self) -> list[str]:
         """:func:`broadcast_torque_off` on this bus: no answer awaited; returns the failures."""

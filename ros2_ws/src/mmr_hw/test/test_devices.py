@@ -10,7 +10,7 @@ import pytest
 
 from mmr_hw import mx64
 from mmr_hw.base_link import BaseLink
-from mmr_hw.dynamixel_bus import DynamixelBus, check_sdk_version
+from mmr_hw.dynamixel_bus import START_TRIES, DynamixelBus, check_sdk_version
 from mmr_hw.emulators.base_board import GEAR, BaseRadio
 from mmr_hw.emulators.mx64_bus import HOST_LATENCY_MS, MX64Bus, Servo
 from mmr_hw.emulators.pty_device import PtyDevice
@@ -171,12 +171,13 @@ def test_base_link_pi_loop_and_board_watchdog(escaped):
 
 def test_enable_retries_a_lost_status_packet_and_gives_up_on_a_dead_servo(arm):
     bus, emu, dev = arm
-    emu.drop_next(2)  # the first two answers lost: the first write is tried three times
+    n = START_TRIES
+    emu.drop_next(n - 1)  # all answers but the last lost: the first write is tried n times
     bus.enable_torque_mode()
-    assert bus.comm_errors == 2
+    assert bus.comm_errors == n - 1
     writes = [(p[2], p[5]) for p in packets(dev.taps()[0]) if p[4] == 0x03]
-    assert writes[:3] == [(1, 71)] * 3 and writes[3] == (1, 70)
-    emu.drop_next(3)  # three in a row: a dead bus, not noise
+    assert writes[:n] == [(1, 71)] * n and writes[n] == (1, 70)
+    emu.drop_next(n)  # n in a row: a dead bus, not noise
     with pytest.raises(DynamixelCommError, match='no status packet'):
         bus.enable_torque_mode()
 
@@ -200,11 +201,12 @@ def test_disable_retries_a_lost_status_packet_and_reports_a_dead_servo(arm):
 def test_open_retries_a_lost_status_packet_and_names_a_silent_servo(arm):
     bus, emu, dev = arm
     bus.close()
-    emu.drop_next(2)  # the first two answers to the model-number read lost: tried again
+    n = START_TRIES
+    emu.drop_next(n - 1)  # all answers to the model-number read but the last lost: tried again
     bus.open()
-    assert bus.comm_errors == 2
+    assert bus.comm_errors == n - 1
     bus.close()
-    emu.drop_next(3)  # three in a row: that servo is not there
+    emu.drop_next(n)  # n in a row: that servo is not there
     with pytest.raises(DynamixelCommError, match='no status packet'):
         bus.open()
 

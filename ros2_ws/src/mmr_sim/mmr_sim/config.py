@@ -36,6 +36,11 @@ class RobotConfig:
     #: solution nearest ``q_arm_guess``). A nonholonomic platform can only drive along its
     #: heading, so a robot that must follow the object should face the direction of travel.
     heading: float | None = None
+    #: The robot's velocity at the start: platform ``(v [m/s] along its heading, ω [rad/s])``
+    #: and the actuated joints' rates [rad/s] (wheels, arm; the state order); None: at rest.
+    #: What a run that starts in motion writes (``world.start_in_motion``, mmr_bringup).
+    base_velocity: tuple[float, float] | None = None
+    joint_velocities: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -88,6 +93,9 @@ class WorldConfig:
     robots: tuple[RobotConfig, ...] = ()
     #: Object frame {O} in the world: x y z [m] roll pitch yaw [rad]; None: no object.
     object_pose: tuple[float, ...] | None = None
+    #: The object's twist at the start: linear velocity of {O}'s origin and angular velocity,
+    #: both in the world [m/s, rad/s]; None: at rest.
+    object_twist: tuple[float, ...] | None = None
     physics_dt: float = 1e-3
     control_period: float = 5e-3
     gravity: float = -9.81
@@ -167,14 +175,16 @@ class WorldConfig:
         gravity = _float(d.get('gravity', -9.81), 'gravity')
 
         obj = d.get('object')
-        object_pose = None
+        object_pose = object_twist = None
         if obj is not None:
             if not isinstance(obj, Mapping):
                 raise ValueError('object: expected a mapping with key "pose"')
-            _no_unknown(obj, {'pose'}, 'object')
+            _no_unknown(obj, {'pose', 'twist'}, 'object')
             if 'pose' not in obj:
                 raise ValueError('object.pose: missing (x y z [m] roll pitch yaw [rad])')
             object_pose = _vec(obj['pose'], 6, 'object.pose')
+            if obj.get('twist') is not None:
+                object_twist = _vec(obj['twist'], 6, 'object.twist')
 
         robots_raw = d.get('robots')
         if not isinstance(robots_raw, Sequence) or isinstance(robots_raw, str | bytes):
@@ -187,7 +197,20 @@ class WorldConfig:
             key = f'robots[{i}]'
             if not isinstance(r, Mapping):
                 raise ValueError(f'{key}: expected a mapping')
-            _no_unknown(r, {'name', 'grasp', 'q_arm_guess', 'heading', 'base', 'q_arm'}, key)
+            _no_unknown(
+                r,
+                {
+                    'name',
+                    'grasp',
+                    'q_arm_guess',
+                    'heading',
+                    'base',
+                    'q_arm',
+                    'base_velocity',
+                    'joint_velocities',
+                },
+                key,
+            )
             name = r.get('name', f'mmr{i + 1}')
             if not isinstance(name, str) or not name.isidentifier():
                 raise ValueError(f'{key}.name: {name!r} is not a valid ROS name component')
@@ -215,7 +238,15 @@ class WorldConfig:
                 if grasp is None or base is not None:
                     raise ValueError(f'{key}.heading: only with "grasp" (it is solved for)')
                 heading = _float(heading, f'{key}.heading')
-            robots.append(RobotConfig(name, grasp, guess, base, q_arm, heading))
+            bv, jv = r.get('base_velocity'), r.get('joint_velocities')
+            if (bv is None) != (jv is None):
+                raise ValueError(f'{key}: "base_velocity" and "joint_velocities" go together')
+            if bv is not None:
+                if base is None:
+                    raise ValueError(f'{key}.base_velocity: only with a solved "base" and "q_arm"')
+                bv = _vec(bv, 2, f'{key}.base_velocity')
+                jv = _vec(jv, None, f'{key}.joint_velocities')
+            robots.append(RobotConfig(name, grasp, guess, base, q_arm, heading, bv, jv))
 
         limits = d.get('torque_limits', {}) or {}
         if not isinstance(limits, Mapping):
@@ -283,6 +314,7 @@ class WorldConfig:
             params=params,
             robots=tuple(robots),
             object_pose=object_pose,
+            object_twist=object_twist,
             physics_dt=physics_dt,
             control_period=control_period,
             gravity=gravity,

@@ -201,6 +201,9 @@ class SimWorld:
                 self._prepare_body(self._object, 'object', self._massless_object, is_object=True)
                 p, q = config.object_pose[:3], rpy_to_quat(config.object_pose[3:])
                 self._set_link_frame_pose(self._object, _homog(p, q))
+                if config.object_twist is not None:
+                    tw = config.object_twist
+                    self._set_body_velocity(self._object, p, tw[:3], tw[3:])
             self.robots: list[_Robot] = [self._add_robot(rc) for rc in config.robots]
             self._known_names = set(self.desc.actuated_joints)
             self._index = {n: k for k, n in enumerate(self.desc.actuated_joints)}
@@ -338,6 +341,8 @@ class SimWorld:
         self._set_link_frame_pose(body, _homog((x, y, 0.0), rpy_to_quat((0.0, 0.0, phi))))
         for j, qa in zip(arm_joints, q_arm, strict=True):
             c.resetJointState(body, j, qa, 0.0)
+        if rc.base_velocity is not None:
+            self._set_robot_velocity(body, joints, phi, rc)
         if T_wo is not None:
             T_wg = self._link_frame(body, grasp_link)
             if rc.grasp is not None:
@@ -350,6 +355,30 @@ class SimWorld:
                     )
             self._attach(robot, T_wg, T_wo)
         return robot
+
+    def _set_robot_velocity(self, body: int, joints: list[int], phi: float, rc: RobotConfig):
+        """A robot that starts in motion: the platform's (v, ω) and every actuated joint's
+        rate (RobotConfig), the platform's velocity given at its centre of mass."""
+        c = self._c
+        if len(rc.joint_velocities) != len(joints):
+            raise ValueError(
+                f'robots[{rc.name}].joint_velocities: expected {len(joints)} rates (wheels, '
+                f'arm), got {len(rc.joint_velocities)}'
+            )
+        for j, rate in zip(joints, rc.joint_velocities, strict=True):
+            c.resetJointState(body, j, c.getJointState(body, j)[0], rate)
+        v, w = rc.base_velocity
+        origin = self._link_frame(body, -1)[:3, 3]
+        self._set_body_velocity(
+            body, origin, (v * math.cos(phi), v * math.sin(phi), 0.0), (0.0, 0.0, w)
+        )
+
+    def _set_body_velocity(self, body: int, point, v_point, omega) -> None:
+        """resetBaseVelocity from the velocity of ``point`` (world) and ω: PyBullet's base
+        velocity is that of the base's centre of mass."""
+        p_com = np.array(self._c.getBasePositionAndOrientation(body)[0])
+        v_com = np.asarray(v_point, float) + np.cross(omega, p_com - np.asarray(point, float))
+        self._c.resetBaseVelocity(body, v_com.tolist(), list(omega))
 
     def _solve_grasp(self, T_wg: np.ndarray, rc: RobotConfig) -> tuple[tuple, tuple]:
         """Base pose and arm angles placing the grasp frame at ``T_wg`` (A's MMRModel)."""
@@ -414,11 +443,15 @@ class SimWorld:
         if link == -1:
             p, q = c.getBasePositionAndOrientation(body)
         else:
-            s = c.getLinkState(body, link)
+            s = c.getLinkState(body, link, computeForwardKinematics=1)
             p, q = s[0], s[1]
         return _homog(p, q)
 
     def _link_frame(self, body: int, link: int) -> np.ndarray:
+        """The URDF frame of ``link`` in the world, now. A link's pose comes with
+        ``computeForwardKinematics``: without it ``getLinkState`` gives the pose at the start of
+        the last physics step, one step behind the base and the joints (measured: 1.1 mm of
+        grasp error at once for a hand moving at 1.1 m/s, none at rest)."""
         c = self._c
         if link == -1:
             p, q = c.getBasePositionAndOrientation(body)
@@ -427,7 +460,7 @@ class SimWorld:
                 info = c.getDynamicsInfo(body, -1)
                 inv = self._base_inertial_inv[body] = _inv(_homog(info[3], info[4]))
             return _homog(p, q) @ inv
-        s = c.getLinkState(body, link)
+        s = c.getLinkState(body, link, computeForwardKinematics=1)
         return _homog(s[4], s[5])
 
     def _set_link_frame_pose(self, body: int, T_wl: np.ndarray) -> None:
