@@ -1,8 +1,10 @@
 # Thesis Ch. 7.4: the object trajectory given by its velocity
 # x_od' = [cos(sin t + pi/2), sin(sin t + pi/2), 0, cos t + 0.01 cos t], lambda_Id = [5, 0, 0].
-# Start pose and the 12 s duration CHOSEN (not printed).
+# Start pose and the 12 s duration CHOSEN (not printed). The team starts in motion (world
+# start_in_motion): x_od'(0) = [0, 1, 0, 1.01] is a velocity step from rest (at rest: VDC
+# diverged in 0.20 s, docs/laws.md).
 name: ch7_sim
-description: Ch. 7 simulation, velocity-defined trajectory (not yet stable with vdc, docs/control.md)
+description: Ch. 7 simulation, velocity-defined trajectory at its printed speed, started in motion
 thesis: Ch. 7.4, Figs. 7.3-7.8
 params: thesis_sim
 law: vdc
@@ -21,6 +23,7 @@ workspace: {x: [0.0, 5.0], y: [-1.0, 12.0], z: [0.5, 1.5]}
 # 3 periods ends the run with the emergency stop. The laws that hold keep it below 0.15 m.
 divergence: {position: 0.3, orientation: 0.5}
 world:
+  start_in_motion: true
   truth:
     # 30 % model mismatch: the simulated links and object are heavier than the controllers
     # believe (the nominal URDF); this is what the adaptive laws exist for.
