@@ -38,6 +38,8 @@ __all__ = [
     'check_trajectory',
     'first_overlap',
     'grasp_twist',
+    'overlap_message',
+    'pair_overlap',
     'platform_footprint',
     'PLATFORM_CLEARANCE',
     'CHECK_STEP',
@@ -180,6 +182,31 @@ def _gap(a: np.ndarray, b: np.ndarray) -> float:
     return float(sep.max(-1).min())
 
 
+def pair_overlap(footprint: np.ndarray, a: Sequence[tuple], b: Sequence[tuple]):
+    """The first sample of two tracks (:func:`check_robot`'s ``track``, one time grid) at which
+    the two platforms are closer than PLATFORM_CLEARANCE: ``(k, t, gap [m])``, or None."""
+    for k in range(min(len(a), len(b))):
+        t, xa, ya, pa = a[k]
+        _, xb, yb, pb = b[k]
+        gap = _gap(_corners(footprint, xa, ya, pa), _corners(footprint, xb, yb, pb))
+        if gap < PLATFORM_CLEARANCE:
+            return k, t, gap
+    return None
+
+
+def overlap_message(names: Sequence[str], hit: tuple) -> Infeasible:
+    """The :class:`Infeasible` of a :func:`pair_overlap` hit between ``names[0]`` and
+    ``names[1]``."""
+    k, t, gap = hit
+    where = 'at the start' if k == 0 else 'on the way'
+    return Infeasible(
+        names[0],
+        t,
+        f'its platform and that of {names[1]} overlap {where} '
+        f'({1e3 * gap:.0f} mm apart, {1e3 * PLATFORM_CLEARANCE:.0f} mm needed)',
+    )
+
+
 def first_overlap(
     footprint: np.ndarray, names: Sequence[str], tracks: Sequence[Sequence[tuple]]
 ) -> Infeasible | None:
@@ -188,22 +215,13 @@ def first_overlap(
     ``tracks[i]`` is robot i's ``[(t, x, y, φ), ...]`` on a common time grid (:func:`check_robot`'s
     ``track``); a track that ends early (its robot's own violation) is compared while it lasts.
     """
-    n = min((len(t) for t in tracks), default=0)
-    for k in range(n):
-        for i in range(len(tracks)):
-            for j in range(i + 1, len(tracks)):
-                ti, xi, yi, pi = tracks[i][k]
-                _, xj, yj, pj = tracks[j][k]
-                gap = _gap(_corners(footprint, xi, yi, pi), _corners(footprint, xj, yj, pj))
-                if gap < PLATFORM_CLEARANCE:
-                    where = 'at the start' if k == 0 else 'on the way'
-                    return Infeasible(
-                        names[i],
-                        ti,
-                        f'its platform and that of {names[j]} overlap {where} '
-                        f'({1e3 * gap:.0f} mm apart, {1e3 * PLATFORM_CLEARANCE:.0f} mm needed)',
-                    )
-    return None
+    first = None
+    for i in range(len(tracks)):
+        for j in range(i + 1, len(tracks)):
+            hit = pair_overlap(footprint, tracks[i], tracks[j])
+            if hit is not None and (first is None or hit[0] < first[0][0]):
+                first = (hit, (names[i], names[j]))
+    return None if first is None else overlap_message(first[1], first[0])
 
 
 def check_robot(

@@ -11,7 +11,6 @@ the same numbers. No rclpy.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,7 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from mmr_control.feasibility import check_robot, first_overlap, grasp_twist, platform_footprint
+from mmr_control.feasibility import (
+    check_robot,
+    first_overlap,
+    grasp_twist,
+    overlap_message,
+    pair_overlap,
+    platform_footprint,
+)
 from mmr_control.model import MMRModel
 from mmr_control.trajectory import ObjectTrajectory
 
@@ -222,22 +228,71 @@ def feasible_start_placements(
             )
         options.append(mine)
         failures.append(why)
+    chosen = _apart(platform_footprint(params), list(names), options)
+    # (a string: the message of the first overlap, no combination keeps them apart)
+    if isinstance(chosen, str):
+        raise ValueError(
+            "no combination of the robots' feasible starts keeps their platforms apart; with "
+            f"each robot's first feasible start: {chosen}"
+        )
     footprint = platform_footprint(params)
-    clash = None
-    for combo in itertools.product(*options):
-        hit = first_overlap(footprint, list(names), [track for _, _, track in combo])
-        if hit is None:
-            notes = [
-                f'{name}: start {label} ({why[0] if why else f"with its default: {clash}"})'
-                for name, (label, _, _), why in zip(names, combo, failures, strict=True)
-                if label != 'default'
-            ]
-            return [placement for _, placement, _ in combo], notes
-        clash = clash or str(hit)
-    raise ValueError(
-        'no combination of the robots\' feasible starts keeps their platforms apart; with '
-        f'each robot\'s first feasible start: {clash}'
-    )
+    notes = []
+    for i, (name, (label, _, _), why) in enumerate(zip(names, chosen, failures, strict=True)):
+        if label == 'default':
+            continue
+        reason = next((w for w in why if w.startswith('default:')), None)
+        if reason is None and options[i][0][0] == 'default':  # feasible alone: it overlaps
+            mine = options[i][0][2]
+            for j, (_, _, theirs) in enumerate(chosen):
+                hit = pair_overlap(footprint, mine, theirs) if j != i else None
+                if hit is not None:
+                    reason = f'default: {overlap_message([name, names[j]], hit)}'
+                    break
+        notes.append(f'{name}: start {label} ({reason})')
+    return [placement for _, placement, _ in chosen], notes
+
+
+#: Most partial combinations :func:`_apart` visits before it gives up.
+_MAX_VISITS = 20000
+
+
+def _apart(footprint, names, options):
+    """The first combination of ``options`` (robot 1's choice varying slowest) whose platforms
+    stay apart, depth first, a robot's option dropped as soon as it meets one chosen before
+    it; or, where none, the message of the first overlap of every robot's first option."""
+    cache: dict = {}
+
+    def clear(i, a, j, b):
+        key = (i, a, j, b)
+        if key not in cache:
+            cache[key] = pair_overlap(footprint, options[i][a][2], options[j][b][2])
+        return cache[key] is None
+
+    visits = 0
+    stack: list[int] = []
+
+    def search(i):
+        nonlocal visits
+        if i == len(options):
+            return True
+        for a in range(len(options[i])):
+            visits += 1
+            if visits > _MAX_VISITS:
+                raise ValueError(
+                    f'the start search gave up after {_MAX_VISITS} partial combinations of '
+                    f'{len(options)} robots: give the platforms a heading in the scenario'
+                )
+            if all(clear(j, b, i, a) for j, b in enumerate(stack)):
+                stack.append(a)
+                if search(i + 1):
+                    return True
+                stack.pop()
+        return False
+
+    if search(0):
+        return [options[i][a] for i, a in enumerate(stack)]
+    first = first_overlap(footprint, names, [o[0][2] for o in options])
+    return str(first)
 
 
 def start_velocities(

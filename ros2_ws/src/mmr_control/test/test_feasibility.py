@@ -191,7 +191,10 @@ def test_a_start_whose_platforms_overlap_is_replaced_and_said():
         sc.params, sc.trajectory(), sc.robot_names, grasps, heads
     )
     assert len(notes) == 1 and notes[0].startswith('mmr2: start platform turned by pi')
-    assert 'overlap at the start' in notes[0]
+    assert (
+        'default: mmr2 at t = 0.00 s: its platform and that of mmr1 overlap at the start'
+        in (notes[0])
+    )
     fp = platform_footprint(sc.params)
     for i in range(3):
         for j in range(i + 1, 3):
