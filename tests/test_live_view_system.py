@@ -217,11 +217,15 @@ def test_a_connected_client_leaves_the_run_unchanged(live_runs):
     assert np.array_equal(a.R_act[:n], b.R_act[:n])
     assert np.array_equal(a.p_des[:n], b.p_des[:n])
     # Wrenches and joint states are best effort: a bag may miss a sample (then that step's
-    # internal force is NaN, and the effort series is one shorter). Compared where both bags
-    # hold the sample, which must then be bit-identical.
-    both = np.isfinite(a.fint_meas[:n]).all(axis=1) & np.isfinite(b.fint_meas[:n]).all(axis=1)
+    # wrenches are NaN, and the effort series is one shorter). Compared where both bags hold
+    # the sample, which must then be bit-identical: the measured contact wrenches themselves.
+    # (Not the internal force derived from them: read_run multiplies all of a run's rows at
+    # once, and numpy's product of 403 and of 409 rows differed by 4.4e-16 in the last common
+    # row, CI31 and CI33, with the wrenches identical.)
+    ca, cb = a.contact_wrench[:n], b.contact_wrench[:n]
+    both = np.isfinite(ca).all(axis=1) & np.isfinite(cb).all(axis=1)
     assert both.sum() >= 0.95 * n, both.sum()
-    assert np.array_equal(a.fint_meas[:n][both], b.fint_meas[:n][both])
+    assert np.array_equal(ca[both], cb[both])
     for robot in ('mmr1', 'mmr2'):
         ea, eb = a.robot[robot], b.robot[robot]
         _, ia, ib = np.intersect1d(ea.effort_t, eb.effort_t, return_indices=True)
