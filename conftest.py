@@ -144,14 +144,11 @@ SHARED_RUNS = {
 }
 #: The work units that take longest, longest first (``--durations`` of a full ``make test``):
 #: handed out first; everything else follows, files with system tests before the others.
-#: (CI31, 2026-12-23: turns 533 s, laws 515, formation 410, ch4_vdc_run 310, sliding mode 257.)
 LONGEST_FIRST = [
-    'tests/test_turn_system.py',
-    'tests/test_laws_system.py',
-    'tests/test_formation_system.py',
     'ch4_vdc_run',
+    'tests/test_laws_system.py',
     'tests/test_sliding_mode_system.py',
-    'tests/test_rotation_system.py',
+    'tests/test_formation_system.py',
     'tests/test_run_stop.py',
     'tests/test_hw_system.py',
 ]
