@@ -232,13 +232,11 @@ def check_robot(
     placement,
     *,
     step: float = CHECK_STEP,
-    until: float | None = None,
     track: list | None = None,
 ) -> Infeasible | None:
     """One robot of :func:`check_trajectory` (each robot's kinematics is its own: the object's
-    desired motion fixes its hand), up to ``until`` [s] (default: the whole trajectory). With
-    ``track`` (a list), the platform pose ``(t, x, y, φ)`` of every step is appended to it, up
-    to the first violation."""
+    desired motion fixes its hand), along the whole trajectory. With ``track`` (a list), the
+    platform pose ``(t, x, y, φ)`` of every step is appended to it, up to the first violation."""
     if not (math.isfinite(step) and step > 0.0):
         raise ValueError(f'step must be a positive number of seconds, got {step!r}')
     m, S = model.model, model.velocity_map(model.configuration([0, 0, 0], [0] * 6))
@@ -250,7 +248,7 @@ def check_robot(
     iq = [joints[a].idx_q for a in arm]
     oMg = pin.SE3(pin.rpy.rpyToMatrix(*grasp[3:]), np.array(grasp[:3], dtype=float))
     q = model.configuration(placement.base, (0.0, 0.0, *placement.q_arm))
-    t_end = trajectory.duration if until is None else min(until, trajectory.duration)
+    t_end = trajectory.duration
     track = [] if track is None else track
     found = _follow(model, S, trajectory, oMg, q, t_end, step, arm, iq, lower, upper, vmax, track)
     return None if found is None else Infeasible(name, *found)

@@ -228,14 +228,14 @@ def feasible_start_placements(
             )
         options.append(mine)
         failures.append(why)
-    chosen = _apart(platform_footprint(params), list(names), options)
+    footprint = platform_footprint(params)
+    chosen = _apart(footprint, list(names), options)
     # (a string: the message of the first overlap, no combination keeps them apart)
     if isinstance(chosen, str):
         raise ValueError(
             "no combination of the robots' feasible starts keeps their platforms apart; with "
             f"each robot's first feasible start: {chosen}"
         )
-    footprint = platform_footprint(params)
     notes = []
     for i, (name, (label, _, _), why) in enumerate(zip(names, chosen, failures, strict=True)):
         if label == 'default':
