@@ -69,6 +69,17 @@ BENCHMARKS = [
         '≥ 1× real time.',
     ),
     (
+        'Real time against the sim (the mode the robots run in)',
+        ['bench/bench_realtime.py', 'ch4_exp', 'ch4_sim_3robots', '--duration', '60'],
+        '`mmr run --realtime` at the scenario\'s rate, quiet and with a busy process per core: '
+        'how the run ended, the sim\'s and a controller\'s period jitter and the state → '
+        'command latency seen by a raw probe, missed commands, each node\'s CPU, and what one '
+        'period costs in lockstep (the floor: that CPU over the cores).',
+        'p99 period jitter ≤ 0.5 ms, deadline misses < 0.1 %, no command missed, state → '
+        'command p99 ≤ 2 ms, tracking RMS ≤ 1.5 × lockstep; where the floor exceeds the '
+        'period, the run fails at once and says so.',
+    ),
+    (
         'Hardware links',
         ['bench/bench_hw.py'],
         'One Dynamixel bus cycle against the emulated MX-64T bus on a pty, and the Zigbee base '

@@ -258,6 +258,45 @@ def test_realtime_sim_serves_commands_again_after_falling_behind(ros_env, ros_do
         assert missed < steps // 2, (i, missed, steps)
 
 
+@pytest.mark.parametrize('team', [(0, 1), (0,)])
+def test_realtime_world_is_held_until_the_team_commands(ros_env, ros_domain_id, team):
+    """Real time: until every robot has commanded, the clock runs and the physics does not
+    (before, the arms sagged at zero torque while the graph came up: ch4_exp --realtime
+    started its trajectory from a fallen team and diverged at t = 0.010 s). Every state before
+    the first command is the start state, bit for bit, at a growing stamp; with the whole
+    ``team`` commanding the world moves at once; with mmr1 alone it moves after TEAM_START_S."""
+    from mmr_sim.sim_node import TEAM_START_S
+
+    go: list[float] = []
+    answer = lambda i, k: (JOINTS, [0.0] * 6) if go and i in team else None  # noqa: E731
+    cmd = Commander(ros_domain_id, 2, answer=answer)
+    proc = start_sim(ros_env, 'mode:=realtime')
+    try:
+        assert cmd.wait(lambda: all(len(s) > 100 for s in cmd.states), 60.0), 'no states'
+        held = [dict(s) for s in cmd.states]
+        go.append(time.monotonic())
+        moved = lambda: any(  # noqa: E731
+            st[0] != held[i][min(held[i])][0]
+            for i in range(2)
+            for st in list(cmd.states[i].values())
+        )
+        assert cmd.wait(moved, 30.0), 'the world never moved'
+        after = time.monotonic() - go[0]
+        rc, err = stop(proc)
+    finally:
+        cmd.close()
+    assert rc == 0, err
+    for i in range(2):
+        first = held[i][min(held[i])]
+        assert max(held[i]) - min(held[i]) >= 100  # the clock ran
+        assert all(st == first for st in held[i].values()), i  # the world did not
+    print(f'\nteam {team}: the world moved {after:.2f} s after the first command')
+    if team == (0, 1):
+        assert after < 0.5 * TEAM_START_S, after
+    else:
+        assert 0.9 * TEAM_START_S < after < 3 * TEAM_START_S, after
+
+
 @pytest.mark.parametrize('late', [1.0, None])
 def test_realtime_team_stop_gives_a_late_robot_its_start(ros_env, ros_domain_id, late):
     """Real time, team stop on (100 periods, 0.5 s): mmr2's commands start ``late`` s after

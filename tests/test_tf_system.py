@@ -243,3 +243,42 @@ def test_bad_inputs_never_reach_tf(ros_env, ros_domain_id):
     ):
         assert reason in err, (reason, err[-2000:])
     assert proc.returncode == 0, err[-2000:]
+
+
+def test_no_transforms_are_built_while_nobody_reads_tf(ros_domain_id):
+    """A run nobody views (--no-record without --live) has no /tf subscriber: the state
+    publisher builds nothing (in real time it took 21 % of a core for it), and publishes at the
+    next ticks once a reader appears."""
+    from mmr_bringup.state_publisher_node import StatePublisherNode
+
+    ctx = Context()
+    args = ['--ros-args', '-p', 'robots:=[mmr1]', '-p', 'params:=thesis_sim']
+    rclpy.init(args=[*args, '-p', 'object:=false', '-p', 'rate:=100.0'], context=ctx,
+               domain_id=ros_domain_id)  # fmt: skip
+    node = StatePublisherNode(context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    pub = node.create_publisher(JointState, '/mmr1/joint_states', qos.STATE)
+    got: list[TFMessage] = []
+
+    def spin(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            js = JointState(name=list(ACTUATED_JOINTS), position=[0.1] * len(ACTUATED_JOINTS))
+            js.header.stamp.sec = 1
+            pub.publish(js)
+            ex.spin_once(timeout_sec=0.005)
+
+    try:
+        spin(1.0)  # 100 ticks at 100 Hz, fresh joint states throughout
+        assert node.published == 0
+        node.create_subscription(TFMessage, '/tf', got.append, qos.TF)
+        end = time.monotonic() + 30
+        while not got and time.monotonic() < end:
+            spin(0.1)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert node.published > 0 and got, 'no /tf once it had a reader'
+    assert 'mmr1/link_4' in {t.child_frame_id for t in got[0].transforms}

@@ -628,20 +628,39 @@ def run(args: argparse.Namespace) -> int:
 #: start-up, when every node loads at once, does not count).
 LATE_SHARE = 0.05
 LATE_MIN_STEPS = 200
+#: ... or once a robot's command missed more than this share of the periods since the start
+#: [-], counted from MISS_MIN_STEPS of them on (0.2 s at the lab's 200 Hz): a graph that cannot
+#: compute its commands in time says so before the object's error trips the divergence guard.
+MISS_SHARE = 0.10
+MISS_MIN_STEPS = 40
 
 
 def _behind_real_time(first, last) -> str | None:
     """Why a real-time sim cannot keep real time, from its /sim/status at the start of the
-    trajectory (``first``) and now (``last``), or None."""
+    trajectory (``first``) and now (``last``), or None: too many of its periods started late,
+    or a robot's commands did not arrive in time for too many of them (the graph needs more
+    CPU per period than the machine gives it; docs/sim.md)."""
     if first is None or last is None or last.mode != 'realtime':
         return None
     steps, late = last.step - first.step, last.late_periods - first.late_periods
-    if steps < LATE_MIN_STEPS or late <= LATE_SHARE * steps:
+    if steps >= LATE_MIN_STEPS and late > LATE_SHARE * steps:
+        return (
+            f'the sim cannot keep real time: {late} of {steps} control periods since the start '
+            f'began more than one period ({last.control_period:g} s) late (limit '
+            f'{LATE_SHARE:.0%}); real-time factor {last.real_time_factor:.2f}'
+        )
+    if steps < MISS_MIN_STEPS or len(first.missed_commands) != len(last.missed_commands):
+        return None
+    missed = [b - a for a, b in zip(first.missed_commands, last.missed_commands, strict=True)]
+    worst = max(range(len(missed)), key=missed.__getitem__, default=None)
+    if worst is None or missed[worst] <= MISS_SHARE * steps:
         return None
     return (
-        f'the sim cannot keep real time: {late} of {steps} control periods since the start '
-        f'began more than one period ({last.control_period:g} s) late (limit {LATE_SHARE:.0%}); '
-        f'real-time factor {last.real_time_factor:.2f}'
+        f'real time not held: {last.robot_names[worst]} had no fresh command in '
+        f'{missed[worst]} of {steps} control periods since the start (limit {MISS_SHARE:.0%}; '
+        f'{last.control_period:g} s period, {late} periods late, real-time factor '
+        f'{last.real_time_factor:.2f}): the graph needs more CPU per period than this machine '
+        'gives it (docs/sim.md: run lockstep, or a longer control_period)'
     )
 
 

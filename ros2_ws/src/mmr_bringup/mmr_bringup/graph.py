@@ -392,11 +392,7 @@ def node_specs(
         specs.append(
             NodeSpec('mmr_control', 'controller', 'controller', f'/{robot.name}', controller)
         )
-    specs.append(
-        _state_publisher(
-            scenario.params, scenario.robot_names, True, backend == 'hw', node_sim_time
-        )
-    )
+    specs.append(_state_publisher(scenario.params, scenario.robot_names, True, backend == 'hw'))
     if live is not None:
         specs.append(_live_view(live, sim_time))
     if bag is not None:
@@ -408,10 +404,12 @@ def node_specs(
 
 
 def _state_publisher(
-    params: str, robots: list[str], with_object: bool, odom_frames: bool, sim_time: bool
+    params: str, robots: list[str], with_object: bool, odom_frames: bool
 ) -> NodeSpec:
     """/robot_description and /tf of the team (docs/viewing.md). It stamps /tf like its inputs
-    and ticks on the steady clock; ``use_sim_time`` only keeps it with the other nodes."""
+    and ticks on the steady clock, so it reads no clock: on sim time it took every /clock
+    message, one per control period (in real time, with /tf unread, the node still took 13 % of
+    a core on this machine; its logs are stamped in wall time)."""
     return NodeSpec(
         'mmr_bringup',
         'state_publisher',
@@ -422,7 +420,7 @@ def _state_publisher(
             'params': params,
             'object': with_object,
             'odom_frames': odom_frames,
-            'use_sim_time': sim_time,
+            'use_sim_time': False,
         },
     )
 
@@ -532,7 +530,7 @@ def formation_node_specs(
             'use_sim_time': True,
         }
         specs.append(NodeSpec('mmr_control', 'follower', 'follower', f'/{f.name}', follower))
-    specs.append(_state_publisher(sc.params, [f.name for f in sc.followers], False, False, True))
+    specs.append(_state_publisher(sc.params, [f.name for f in sc.followers], False, False))
     if live is not None:
         specs.append(_live_view(live, True))
     if bag is not None:

@@ -10,9 +10,11 @@ install may use it instead, docs/viewing.md).
 - ``/tf`` at ``rate`` [Hz] of wall time: each robot's wheel and arm joints from its newest
   ``joint_states``, its platform from its newest ``odom`` (``world`` or ``<robot>/odom`` →
   ``<robot>/base_link``) and the object from ``/object/state``, each stamped like the message
-  it comes from. A viewer needs tens of hertz, not the 200–500 Hz of the state topics: the
-  inputs are not subscribed with callbacks but sampled at ``rate`` (a depth-1 reader on a node
-  of its own that is never spun), so the node costs nothing per state message.
+  it comes from; only while ``/tf`` has a subscriber (a viewer, the recorder): without one it
+  does not even read the state topics. A viewer needs tens of hertz, not the 200–500 Hz of the
+  state topics: the inputs are not subscribed with callbacks but sampled at ``rate`` (a depth-1
+  reader on a node of its own that is never spun), so the node costs no Python per state
+  message.
 
 Every input is checked: a message with a wrong frame, non-finite or unknown joints, or a zero
 quaternion is not used (counted and logged once per topic and reason).
@@ -82,8 +84,8 @@ def _pose_transform(parent: str, child: str, stamp, pose) -> TransformStamped | 
 class StatePublisherNode(Node):
     """Publishes the team's description and transforms (module doc)."""
 
-    def __init__(self) -> None:
-        super().__init__('state_publisher')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('state_publisher', **kwargs)
         spec = load_spec(Path(__file__).with_name('state_publisher_params.yaml'), 'state_publisher')
         p = declare(self, spec, VALIDATORS)
         self.robots: list[str] = list(p['robots'])
@@ -130,9 +132,10 @@ class StatePublisherNode(Node):
             start_parameter_services=False,
             enable_rosout=False,
         )
-        self._js = [self._reader(JointState, f'/{r}/joint_states') for r in self.robots]
-        self._odom = [self._reader(Odometry, f'/{r}/odom') for r in self.robots]
-        self._obj = self._reader(ObjectState, '/object/state') if p['object'] else None
+        self._with_object: bool = p['object']
+        self._js: list = []  # the readers exist only while /tf has a subscriber (_tick)
+        self._odom: list = []
+        self._obj = None
         self._last: dict[str, object] = {}
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / p['rate'], self._tick, clock=steady)
@@ -143,6 +146,17 @@ class StatePublisherNode(Node):
 
     def _reader(self, msg_type, topic: str):
         return self._sampler.create_subscription(msg_type, topic, lambda _msg: None, qos.LATEST)
+
+    def _open_readers(self) -> None:
+        self._js = [self._reader(JointState, f'/{r}/joint_states') for r in self.robots]
+        self._odom = [self._reader(Odometry, f'/{r}/odom') for r in self.robots]
+        if self._with_object:
+            self._obj = self._reader(ObjectState, '/object/state')
+
+    def _close_readers(self) -> None:
+        for sub in [*self._js, *self._odom, *([self._obj] if self._obj else [])]:
+            self._sampler.destroy_subscription(sub)
+        self._js, self._odom, self._obj = [], [], None
 
     def _newest(self, sub):
         """The newest sample of ``sub`` since the last tick, else the one used then."""
@@ -165,6 +179,16 @@ class StatePublisherNode(Node):
             self.get_logger().warning(f'{topic}: {reason}: not used for /tf')
 
     def _tick(self) -> None:
+        if self._pub_tf.get_subscription_count() == 0:
+            # Nobody views (a --no-record run without --live): no readers, no transforms.
+            # Measured in real time on ch4_exp: the node took 21 % of a core building a /tf
+            # nobody read, and 14 % with only its readers receiving the 200 Hz state topics.
+            if self._js:
+                self._close_readers()
+            return
+        if not self._js:
+            self._open_readers()  # sampled from the next tick on
+            return
         out: list[TransformStamped] = []
         for i, r in enumerate(self.robots):
             js, fresh = self._newest(self._js[i])

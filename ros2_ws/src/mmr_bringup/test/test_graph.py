@@ -61,9 +61,9 @@ def test_one_controller_per_robot_in_its_namespace(tmp_path):
     assert 'use_sim_time' not in specs[0].parameters
     assert all(s.parameters['use_sim_time'] is False for s in specs[1:-1])
     assert specs[-1].name == 'recorder' and specs[-1].parameters['use_sim_time'] is True
-    # With a timer (real time) they run on sim time.
+    # With a timer (real time) they run on sim time; the state publisher reads no clock.
     rt = node_specs(sc, bag=tmp_path / 'bag', realtime=True)
-    assert all(s.parameters['use_sim_time'] is True for s in rt[1:])
+    assert all(s.parameters['use_sim_time'] is (s.name != 'state_publisher') for s in rt[1:])
     # params.yaml holds exactly these sections, keyed by the nodes' full names.
     data = yaml.safe_load(params_file.read_text())
     assert list(data) == ['/sim', '/coordinator', '/mmr1/controller', '/mmr2/controller',

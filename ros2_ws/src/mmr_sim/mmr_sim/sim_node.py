@@ -9,11 +9,14 @@ stall the loop), then applies them and advances one control period. A robot whos
 not arrive is counted as a miss and gets zero torque for that period. In ``realtime`` the loop is
 paced by the wall clock; the latest valid command of each robot is held for up to
 ``command_timeout``, after which the robot gets zero torque (one miss per period without a fresh
-command). Every period serves the callbacks that are ready (commands, parameters, services) even
-when it starts late; a period that starts more than one control period after its deadline is
-*late*: it is counted (``late_periods`` on /sim/status), and the schedule restarts from now
-instead of stepping faster to catch up (the lost wall time is dropped, so a sim that cannot keep
-real time runs slower than it, and says so). See docs/sim.md.
+command). Until every robot has commanded (at most ``TEAM_START_S`` after the first did) the
+clock runs but the physics does not: the world is held at its start, as the lab's servos hold
+their position until the controllers take over. Every period serves the callbacks that are
+ready (commands, parameters, services) even when it starts late; a period that starts more
+than one control period after its deadline is *late*: it is counted (``late_periods`` on
+/sim/status), and the schedule restarts from now instead of stepping faster to catch up (the
+lost wall time is dropped, so a sim that cannot keep real time runs slower than it, and says
+so). See docs/sim.md.
 """
 
 from __future__ import annotations
@@ -94,6 +97,7 @@ class SimNode(Node):
         self._missing = [0] * self.n
         self._commanded = False
         self._ever = [False] * self.n  # per robot: has it commanded at all
+        self._first_command_step: int | None = None  # real time: the team's first command
         self._subs = [
             self.create_subscription(
                 JointEffortCommand,
@@ -255,9 +259,23 @@ class SimNode(Node):
                 t_next = self._gather_realtime(t_next + self.control_period)
             if not self.context.ok():
                 break
-            state = self.world.step()
+            state = self.world.hold() if self._holding() else self.world.step()
             self._publish(state)
             self._maybe_status(state)
+
+    def _holding(self) -> bool:
+        """Real time: the world stands still (the clock runs, the physics does not) until every
+        robot has commanded, or ``TEAM_START_S`` after the first one did (then a robot still
+        silent is the team stop's, or a formation's lost follower). Lockstep needs no hold: its
+        first step waits for every robot's command."""
+        if self.mode != 'realtime' or all(self._ever):
+            return False
+        if not self._commanded:
+            return True
+        if self._first_command_step is None:
+            self._first_command_step = self.world.step_count
+        held = (self.world.step_count - self._first_command_step) * self.control_period
+        return held < TEAM_START_S
 
     def _spin(self, timeout: float) -> None:
         self._executor.spin_once(timeout_sec=max(0.0, timeout))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -575,6 +575,16 @@ class SimWorld:
         self.step_count += 1
         self._state = None
         return self.state()
+
+    def hold(self) -> WorldState:
+        """Advance the clock one control period without stepping the physics: every body stays
+        where it is (the real-time sim before the whole team has commanded, as the lab's servos
+        hold their position until their controller takes over; without it the arms sagged at
+        zero torque while the graph came up, and the trajectory started from a fallen team)."""
+        s = self.state()
+        self.step_count += 1
+        self._state = replace(s, step=self.step_count, time=self.time)
+        return self._state
 
     def step_physics_only(self, n: int) -> None:
         """``n`` bare ``stepSimulation`` calls (no torques, no measurements): the speed limit."""
