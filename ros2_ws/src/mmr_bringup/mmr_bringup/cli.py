@@ -118,7 +118,9 @@ def _run_env(domain_id: int | None) -> dict[str, str]:
 class _Graph:
     """The child processes of one run; stops all of them, whatever happens."""
 
-    def __init__(self, specs: list[NodeSpec], params_file: Path, env: dict, logs: Path):
+    def __init__(
+        self, specs: list[NodeSpec], params_file: Path, env: dict, logs: Path, layout=None
+    ):
         self.procs: list[tuple[NodeSpec, subprocess.Popen, Path]] = []
         logs.mkdir(parents=True, exist_ok=True)
         try:
@@ -126,8 +128,10 @@ class _Graph:
                 exe = executable_path(spec.package, spec.executable)
                 log = logs / f'{spec.label().replace("/", "_")}.log'
                 with open(log, 'wb') as fh:
+                    # On its host of the layout (mmr run --hosts): the host's prefix first.
+                    prefix = [] if layout is None else layout.prefix(spec.label())
                     proc = subprocess.Popen(
-                        [str(exe), *spec.ros_args(params_file.resolve())],
+                        [*prefix, str(exe), *spec.ros_args(params_file.resolve())],
                         env=env,
                         stdout=fh,
                         stderr=subprocess.STDOUT,
@@ -374,6 +378,16 @@ def run(args: argparse.Namespace) -> int:
         print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
         return 2
     env = _run_env(args.domain_id)
+    layout = None
+    if getattr(args, 'hosts', None):
+        from mmr_bringup.hosts import Layout, LayoutError
+
+        try:
+            layout = Layout.load(args.hosts)
+        except LayoutError as exc:
+            print(f'mmr run: {exc}', file=sys.stderr)
+            return 2
+        env.update(layout.env)  # e.g. discovery on the lab's subnet instead of loopback
     live = args.live_port if args.live_port is not None else (LIVE_PORT if args.live else None)
     # mmr run starts the trajectory itself (auto_start off) once the whole graph, this watcher
     # and the recorder included, has discovered itself, so no sample is lost to discovery.
@@ -401,6 +415,8 @@ def run(args: argparse.Namespace) -> int:
         if kill is not None and freeze is not None:
             raise ValueError('--kill and --freeze: one node at a time')
         kill, freeze = (freeze, True) if freeze is not None else (kill, False)
+        if layout is not None:
+            layout.check_labels([s.label() for s in specs])
     except ValueError as exc:  # e.g. a grasp that cannot be reached at the start
         print(f'mmr run: {exc}', file=sys.stderr)
         if scratch is not None:
@@ -440,6 +456,8 @@ def run(args: argparse.Namespace) -> int:
     result_code = 0  # its exit code then
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+    if layout is not None:
+        os.environ.update(layout.env)  # the run monitor is a participant on that network too
     progress = _Progress(sys.stdout)
     interrupted = False
     failure: str | None = None
@@ -464,7 +482,7 @@ def run(args: argparse.Namespace) -> int:
     run_start_status = None  # /sim/status when the trajectory started
     safe_state_by = None  # after a coordinator error: wait for the backend's stop until then
     try:
-        graph = _Graph(specs, params_file, env, out / 'logs')
+        graph = _Graph(specs, params_file, env, out / 'logs', layout)
         while not interrupted:
             time.sleep(0.05)
             if (
@@ -803,6 +821,11 @@ def main(argv: list[str] | None = None) -> int:
         type=int,
         metavar='N',
         help='the live view on port N instead (implies --live; 0: any free port, logged)',
+    )
+    p_run.add_argument(
+        '--hosts',
+        metavar='LAYOUT',
+        help='run each node on a host of this layout YAML (docs/network.md)',
     )
     p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
