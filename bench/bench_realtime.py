@@ -72,7 +72,7 @@ class Probe:
         self.commands: list[tuple[float, int]] = []
         for kind, topic, qp, out in (
             (JointState, f'/{robot}/joint_states', qos.STATE, self.states),
-            (JointEffortCommand, f'/{robot}/effort_command', qos.COMMAND, self.commands),
+            (JointEffortCommand, f'/{robot}/effort_command', qos.CONTROL, self.commands),
         ):
             self.node.create_subscription(
                 kind,

@@ -44,7 +44,7 @@ def commander(n: int) -> None:
     rclpy.init()
     node = Node('bench_commander')
     pubs = [
-        node.create_publisher(JointEffortCommand, f'/mmr{i + 1}/effort_command', qos.COMMAND)
+        node.create_publisher(JointEffortCommand, f'/mmr{i + 1}/effort_command', qos.CONTROL)
         for i in range(n)
     ]
     hold: list = [None] * n

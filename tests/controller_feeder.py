@@ -70,8 +70,8 @@ class Feeder:
         n = self.node
         self.pub_js = n.create_publisher(JointState, '/mmr1/joint_states', qos.STATE)
         self.pub_odom = n.create_publisher(Odometry, '/mmr1/odom', qos.STATE)
-        self.pub_ref = n.create_publisher(ContactReference, '/mmr1/contact_reference', qos.COMMAND)
-        n.create_subscription(JointEffortCommand, '/mmr1/effort_command', self._on_cmd, qos.COMMAND)
+        self.pub_ref = n.create_publisher(ContactReference, '/mmr1/contact_reference', qos.CONTROL)
+        n.create_subscription(JointEffortCommand, '/mmr1/effort_command', self._on_cmd, qos.CONTROL)
         n.create_subscription(
             ControllerState, '/mmr1/controller_state', self._on_state, qos.CONTROLLER_STATE
         )

@@ -5,6 +5,7 @@ host. Lockstep waits for every message, so the network must not change a single 
 result."""
 
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -74,44 +75,70 @@ def _on(bed: NetBed, host: str, args: list[str], env: dict):
     return result, seen
 
 
+@pytest.fixture(scope='module')
+def one_host(tmp_path_factory):
+    out = tmp_path_factory.mktemp('one') / 'run'
+    run = mmr_run([*RUN, '--out', str(out)], graph_env(draw_domain()))
+    assert run.returncode == 0, run.output[-3000:]
+    return run
+
+
+#: The clean bed (a kernel bridge), and one that delays, jitters and drops frames (the
+#: user-space switch): 2 ms ± 1 ms one way, 2 % of the frames lost.
+BEDS = {'clean': {}, 'impaired': {'delay_ms': 2.0, 'jitter_ms': 1.0, 'loss': 0.02}}
+
+
 @pytest.mark.skipif(WHY_NOT is not None, reason=f'no network namespaces here: {WHY_NOT}')
-@timeout_mark(2)
-def test_lockstep_across_five_hosts_gives_the_one_host_result_bit_for_bit(tmp_path):
+@pytest.mark.parametrize('bed_kind', list(BEDS))
+@timeout_mark(3)
+def test_lockstep_across_five_hosts_gives_the_one_host_result_bit_for_bit(
+    one_host, tmp_path, bed_kind
+):
+    """Lockstep waits for every message, and the control path survives loss (a lost command or
+    contact reference is sent again when the sim re-publishes its state, mmr_ros.qos): so not
+    a bit of the result changes, whatever the network does (before, with reliable commands, 1 %
+    of the frames lost stopped the team within 2 s: a repair waits for Fast DDS's 3 s
+    heartbeat)."""
     from mmr_bringup.report_data import read_run
 
-    domain = draw_domain()
-    one = mmr_run([*RUN, '--out', str(tmp_path / 'one')], graph_env(domain))
-    assert one.returncode == 0, one.output[-3000:]
+    one = one_host
     layout = tmp_path / 'layout.yaml'
-    with NetBed(HOSTS) as bed:
+    with NetBed(HOSTS, **BEDS[bed_kind]) as bed:
         layout.write_text(yaml.safe_dump(bed.layout(PLACE, 'ops')))
         args = [*RUN, '--out', str(tmp_path / 'five'), '--hosts', str(layout)]
-        five, hosts = _on(bed, 'ops', args, graph_env(domain))
+        five, hosts = _on(bed, 'ops', args, graph_env(draw_domain()))
         carried = {h: bed.port_bytes(h) for h in HOSTS}
+        switch = bed.down()
     assert five.returncode == 0, five.output[-3000:]
     # Every node ran in its host's network namespace (seen from /proc while it ran).
     assert hosts == {**PLACE, 'state_publisher': 'ops', 'recorder': 'ops'}, hosts
     # ... and talked over the bed's network, not shared memory: the backend sent megabytes
     # (400 periods of state to every reader), every other host hundreds of kB (measured:
     # backend 4.7 MB, coordinator and controllers 1.4 MB each, the operator 0.65 MB).
-    print(f'\nbytes each host sent into the switch: {carried}')
+    print(f'\n{bed_kind}: bytes each host sent into the switch: {carried}; {switch.strip()}')
     assert carried['backend'] > 2_000_000 and min(carried.values()) > 200_000, carried
+    dropped = re.search(r'dropped (\d+)', switch)
+    if bed_kind == 'impaired' and dropped is not None:  # (None: killed before it said)
+        assert int(dropped.group(1)) > 0, switch  # frames were lost, and it did not matter
     assert five.metrics['missed_commands_sim'] == one.metrics['missed_commands_sim'] == 0
     a, b = read_run(one.out), read_run(five.out)
-    n = min(len(a.t), len(b.t))
+    # The recorder's own subscriptions are best effort: on the impaired bed it misses a few
+    # samples, so the runs are compared at the stamps both bags hold.
+    _, ia, ib = np.intersect1d(a.t, b.t, return_indices=True)
+    n = len(ia)
     period = yaml.safe_load((one.out / 'scenario.yaml').read_text())['control_period']
-    assert n >= 0.99 * 2.0 / period, (len(a.t), len(b.t), period)
-    print(f'\nfive hosts: {n} steps compared; RTF {one.metrics["real_time_factor"]:.3f} on one '
-          f'host, {five.metrics["real_time_factor"]:.3f} on five')  # fmt: skip
-    for field in ('t', 'p_act', 'R_act', 'p_des'):
-        assert np.array_equal(getattr(a, field)[:n], getattr(b, field)[:n]), field
-    ca, cb = a.contact_wrench[:n], b.contact_wrench[:n]
+    assert n >= 0.9 * 2.0 / period, (len(a.t), len(b.t), n, period)
+    print(f'{n} steps compared; RTF {one.metrics["real_time_factor"]:.3f} on one host, '
+          f'{five.metrics["real_time_factor"]:.3f} on five')  # fmt: skip
+    for field in ('p_act', 'R_act', 'p_des'):
+        assert np.array_equal(getattr(a, field)[ia], getattr(b, field)[ib]), field
+    ca, cb = a.contact_wrench[ia], b.contact_wrench[ib]
     both = np.isfinite(ca).all(axis=1) & np.isfinite(cb).all(axis=1)
-    assert both.sum() >= 0.95 * n and np.array_equal(ca[both], cb[both])
+    assert both.sum() >= 0.9 * n and np.array_equal(ca[both], cb[both])
     for robot in ('mmr1', 'mmr2'):
         ea, eb = a.robot[robot], b.robot[robot]
         _, ia, ib = np.intersect1d(ea.effort_t, eb.effort_t, return_indices=True)
-        assert len(ia) >= 0.95 * n and np.array_equal(ea.effort[ia], eb.effort[ib]), robot
+        assert len(ia) >= 0.9 * n and np.array_equal(ea.effort[ia], eb.effort[ib]), robot
 
 
 @pytest.mark.skipif(WHY_NOT is not None, reason=f'no network namespaces here: {WHY_NOT}')

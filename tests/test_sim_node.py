@@ -68,7 +68,7 @@ class Commander:
         self.status: SimStatus | None = None
         self.pubs = [
             self.node.create_publisher(
-                JointEffortCommand, f'/mmr{i + 1}/effort_command', qos.COMMAND
+                JointEffortCommand, f'/mmr{i + 1}/effort_command', qos.CONTROL
             )
             for i in range(n)
         ]
@@ -361,7 +361,7 @@ def test_a_second_command_source_stops_every_robot(ros_env, ros_domain_id, rogue
         assert cmd.wait(lambda: cmd.status is not None and cmd.status.step > 40, 60.0)
         assert cmd.status.stopped == ''
         if rogue == 'second publisher':
-            node.create_publisher(JointEffortCommand, '/mmr1/effort_command', qos.COMMAND)
+            node.create_publisher(JointEffortCommand, '/mmr1/effort_command', qos.CONTROL)
         else:  # through the one publisher there is (the count cannot see it)
             pub = cmd.pubs[0]
             k = cmd.status.step + 1000

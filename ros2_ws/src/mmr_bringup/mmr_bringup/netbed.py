@@ -243,6 +243,8 @@ class NetBed:
             except subprocess.TimeoutExpired:
                 self.switch.kill()
                 _, out = self.switch.communicate()
+                out += 'netswitch: did not end within 10 s of SIGTERM: killed\n'
+
             self.switch = None
         for ns in reversed(self.made):
             subprocess.run(['ip', 'netns', 'del', ns], capture_output=True)

@@ -118,7 +118,7 @@ class ControllerNode(Node):
         self._arrived: dict[str, float] = {}  # input -> time.monotonic() it last arrived
         self._held_for: str | None = None  # timer mode: the silent input commands wait for
         self._steps = 0
-        self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
+        self._pub_cmd = self.create_publisher(JointEffortCommand, 'effort_command', qos.CONTROL)
         self._cmd_msg = JointEffortCommand()  # filled and published every period
         self._state_msg = ControllerState()
         self._estimate_msg = WrenchStamped()  # the latest estimate (self._estimate once set)
@@ -137,7 +137,7 @@ class ControllerNode(Node):
         self._pub_layout.publish(layout)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
-        self.create_subscription(ContactReference, 'contact_reference', self._on_ref, qos.COMMAND)
+        self.create_subscription(ContactReference, 'contact_reference', self._on_ref, qos.CONTROL)
         self.create_subscription(WrenchStamped, 'ee_wrench', self._on_wrench, qos.STATE)
         if self.trigger == 'timer':
             self.create_timer(self.period, self._on_timer)
@@ -233,7 +233,18 @@ class ControllerNode(Node):
 
     def _take(self, name: str, m) -> None:
         self._arrived[name] = time.monotonic()
-        self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
+        ns = stamp_ns(m.header)
+        if (
+            self.trigger == 'lockstep'
+            and name == 'joint_states'
+            and self._inbox.answered >= 0
+            and self._inbox.period(ns) == self._inbox.answered
+        ):
+            # The sim re-publishes a state while a command of its period is missing: ours may
+            # have been lost on the way (best effort, mmr_ros.qos). The same message again.
+            self._pub_cmd.publish(self._cmd_msg)
+            return
+        self._inbox.take(name, ns, m, self.trigger == 'lockstep', self._act)
 
     def _on_timer(self) -> None:
         if len(self._arrived) == len(_INPUTS) and self._silent():

@@ -122,7 +122,7 @@ class CoordinatorNode(Node):
         self._last_elapsed = 0.0
         self._pub_obj = self.create_publisher(ObjectReference, '/object/reference', qos.COMMAND)
         self._pub_ref = {
-            r: self.create_publisher(ContactReference, f'/{r}/contact_reference', qos.COMMAND)
+            r: self.create_publisher(ContactReference, f'/{r}/contact_reference', qos.CONTROL)
             for r in self.robots
         }
         self._pub_status = self.create_publisher(
@@ -224,7 +224,19 @@ class CoordinatorNode(Node):
         self._take(('wrench', robot), m)
 
     def _take(self, name, m) -> None:
-        self._inbox.take(name, stamp_ns(m.header), m, self.trigger == 'lockstep', self._act)
+        ns = stamp_ns(m.header)
+        if (
+            self.trigger == 'lockstep'
+            and name == 'state'
+            and self._inbox.answered >= 0
+            and self._inbox.period(ns) == self._inbox.answered
+        ):
+            # A re-published object state (the sim waits for a command): a contact reference
+            # of that period may have been lost (best effort, mmr_ros.qos). The same ones again.
+            for r in self.robots:
+                self._pub_ref[r].publish(self._msg_ref[r])
+            return
+        self._inbox.take(name, ns, m, self.trigger == 'lockstep', self._act)
 
     def _on_timer(self) -> None:
         self._inbox.tick('state', lambda m: stamp_ns(m.header), self._act)

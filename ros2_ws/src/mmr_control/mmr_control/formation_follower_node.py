@@ -194,7 +194,7 @@ class FollowerNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self._index = {n: i for i, n in enumerate(ACTUATED_JOINTS)}
         self._inbox = PeriodInbox(('joint_states', 'odom', 'leader'), self.period_ns)
-        self._pub = self.create_publisher(JointEffortCommand, 'effort_command', qos.COMMAND)
+        self._pub = self.create_publisher(JointEffortCommand, 'effort_command', qos.CONTROL)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
         self.create_subscription(Odometry, p['leader_topic'], self._on_leader, qos.STATE)

@@ -35,7 +35,7 @@ from mmr_hw.hw_core import HardwareCore, HwState
 from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
 from mmr_ros.node_main import spin_node
-from mmr_ros.qos import COMMAND, STATE, STATUS
+from mmr_ros.qos import CONTROL, STATE, STATUS
 
 
 class HwNode(Node):
@@ -65,7 +65,7 @@ class HwNode(Node):
                 JointEffortCommand,
                 f'/{r}/effort_command',
                 lambda msg, i=i: self.core.set_command(i, msg.name, msg.effort, time.monotonic()),
-                COMMAND,
+                CONTROL,
             )
             for i, r in enumerate(names)
         ]

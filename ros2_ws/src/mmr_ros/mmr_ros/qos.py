@@ -2,8 +2,12 @@
 """The QoS of every mmr topic, stated once (docs/topics.md).
 
 Sensor-like state (joint states, odometry, wrenches, object state) is best effort: a lost sample
-is replaced by the next one 5 ms later. Commands, references and status are reliable with a
-small depth: a lost command is a missed control period.
+is replaced by the next one 5 ms later. The control path (effort commands, contact references)
+is best effort too: a reliable reader holds every later sample back until a lost one is repaired,
+which waits for the writer's heartbeat (Fast DDS: every 3 s), so on the network test bed 1 % of
+frames lost stopped a lockstep team within 2 s (docs/network.md); a lost command is a missed
+period in real time, and in lockstep the sim's re-published state is answered again. The
+object reference and status are reliable with a small depth.
 """
 
 from rclpy.qos import (
@@ -20,7 +24,14 @@ STATE = QoSProfile(
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )
-#: Effort commands, object and contact references.
+#: Effort commands and contact references: the control path (module doc).
+CONTROL = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+#: The object reference (recorded, not on the control path).
 COMMAND = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=10,

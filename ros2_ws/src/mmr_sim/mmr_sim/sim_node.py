@@ -103,7 +103,7 @@ class SimNode(Node):
                 JointEffortCommand,
                 f'/{r}/effort_command',
                 lambda msg, i=i: self._on_command(i, msg),
-                qos.COMMAND,
+                qos.CONTROL,
             )
             for i, r in enumerate(names)
         ]
