@@ -56,6 +56,11 @@ def _node_hosts(pid: int, bed: NetBed) -> dict[str, str]:
     return out
 
 
+def _stamps(run, t) -> np.ndarray:
+    """A run's times [s from its origin] as absolute stamps [ns]."""
+    return np.round(np.asarray(t) * 1e9).astype(np.int64) + run.t0_ns
+
+
 def _on(bed: NetBed, host: str, args: list[str], env: dict):
     """``mmr <args>`` run inside ``host``'s namespace, under graph_run's stall rule; returns
     the result and where each node ran (seen while the graph ran)."""
@@ -124,7 +129,8 @@ def test_lockstep_across_five_hosts_gives_the_one_host_result_bit_for_bit(
     a, b = read_run(one.out), read_run(five.out)
     # The recorder's own subscriptions are best effort: on the impaired bed it misses a few
     # samples, so the runs are compared at the stamps both bags hold.
-    _, ia, ib = np.intersect1d(a.t, b.t, return_indices=True)
+    # (Absolute stamps: each run's time origin is the first pair its own bag holds.)
+    _, ia, ib = np.intersect1d(_stamps(a, a.t), _stamps(b, b.t), return_indices=True)
     n = len(ia)
     period = yaml.safe_load((one.out / 'scenario.yaml').read_text())['control_period']
     assert n >= 0.9 * 2.0 / period, (len(a.t), len(b.t), n, period)
@@ -137,7 +143,9 @@ def test_lockstep_across_five_hosts_gives_the_one_host_result_bit_for_bit(
     assert both.sum() >= 0.9 * n and np.array_equal(ca[both], cb[both])
     for robot in ('mmr1', 'mmr2'):
         ea, eb = a.robot[robot], b.robot[robot]
-        _, ia, ib = np.intersect1d(ea.effort_t, eb.effort_t, return_indices=True)
+        _, ia, ib = np.intersect1d(
+            _stamps(a, ea.effort_t), _stamps(b, eb.effort_t), return_indices=True
+        )
         assert len(ia) >= 0.9 * n and np.array_equal(ea.effort[ia], eb.effort[ib]), robot
 
 

@@ -142,8 +142,12 @@ class Switch:
             timeout_ms = 50
             if self.queue:
                 # Whole milliseconds, rounded down: poll() rounds a fraction up, which made every
-                # frame up to 1 ms late; the last fraction is spun (at most 1 ms per frame due).
-                timeout_ms = max(0, int((self.queue[0][0] - time.monotonic()) * 1e3))
+                # frame up to 1 ms late. The last fraction is slept, not spun (spinning took a
+                # core from the tests beside it); arrivals meanwhile wait in the socket buffer.
+                wait = self.queue[0][0] - time.monotonic()
+                if 0 < wait < 1e-3:
+                    time.sleep(wait)
+                timeout_ms = max(0, int(wait * 1e3))
             for fd, _ in poller.poll(timeout_ms):
                 self._receive(fds[fd])
             self._send_due()
