@@ -12,8 +12,10 @@ fresh :class:`mmr_bringup.netbed.NetBed` of five hosts (operator: ``mmr run``, r
 publisher; backend: sim; coordinator; one per robot controller), measures the round trip
 between a robot host and the backend (UDP echo, 100 of them), then runs ``mmr run SCENARIO
 --duration D --no-record --hosts LAYOUT`` on the operator host and prints how it ended, the
-object position RMS (and its difference from the first row's), the commands the sim missed,
-the real-time factor and the wall time. Asserts nothing.
+object position RMS with the samples it is over (those after the 2 s settling, up to where the
+run was stopped: that end differs from run to run, and so does the RMS, while the series are
+bit-identical, tests/test_network_system.py), the commands the sim missed, the real-time
+factor, the wall time and what the backend sent. Asserts nothing.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ PLACE = {
     'mmr1/controller': 'robot1',
     'mmr2/controller': 'robot2',
 }
-DEFAULT_ROWS = ['0/0/0', '1/0/0', '5/0/0', '1/1/0', '0/0/1', '0/0/5', '2/1/1']
+DEFAULT_ROWS = ['0/0/0', '1/0/0', '5/0/0', '1/1/0', '0/0/1', '0/0/5', '2/1/1', '300/0/0']
 
 
 def _row(text: str) -> tuple[float, float, float]:
@@ -100,10 +102,9 @@ def main() -> int:
     )
     print(
         '| delay / jitter / loss | round trip p50 / p99 [ms] (back) | ended | position RMS [mm] '
-        '| Δ to the first row [mm] | sim missed | RTF | wall [s] | MB sent by the backend |'
+        '(samples) | sim missed | RTF | wall [s] | MB sent by the backend |'
     )
-    print('|---|---|---|---|---|---|---|---|---|')
-    first = None
+    print('|---|---|---|---|---|---|---|---|')
     with tempfile.TemporaryDirectory(prefix='bench_network_') as tmp:
         for d, j, loss in args.rows:
             res = run_row(args.scenario, args.duration, args.realtime, d, j, loss, Path(tmp))
@@ -112,13 +113,10 @@ def main() -> int:
             p99 = rtt[min(len(rtt) - 1, int(0.99 * (len(rtt) - 1) + 0.5))] if rtt else float('nan')
             p50 = statistics.median(rtt) if rtt else float('nan')
             rms = m.get('position_rms_m')
-            if first is None and rms is not None:
-                first = rms
-            delta = '' if rms is None or first is None else f'{(rms - first) * 1e3:+.3g}'
             ended = 'complete' if m.get('complete') else f'FAILED: {m.get("failure") or res["rc"]}'
             print(
                 f'| {d:g} ms / ±{j:g} ms / {loss:g} % | {p50:.2f} / {p99:.2f} ({len(rtt)}/100) '
-                f'| {ended} | {"n/a" if rms is None else f"{rms * 1e3:.4f}"} | {delta} '
+                f'| {ended} | {"n/a" if rms is None else f"{rms * 1e3:.4f}"} ({m.get("samples")}) '
                 f'| {m.get("missed_commands_sim")} '
                 f'| {m.get("real_time_factor") or float("nan"):.3f} '
                 f'| {res["wall"]:.0f} | {res["sent"]["backend"] / 1e6:.1f} |',

@@ -172,9 +172,9 @@ def _mmr_run(target: str, duration: float, realtime: bool, out: Path, env: dict,
         while proc.poll() is None:
             pids = _children(proc.pid)
             for p in pids:
-                try:
-                    names.setdefault(p, _node_name(p))
-                except IndexError:  # the process is ending: an empty command line
+                try:  # read again each time: a child just forked still shows mmr run's name
+                    names[p] = _node_name(p)
+                except (IndexError, OSError):  # the process is ending: an empty command line
                     pass
             cpu = {p: c for p in pids if (c := _cpu_s(p)) is not None}
             samples.append((time.monotonic(), sim_t[0], cpu))
