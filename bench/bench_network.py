@@ -33,15 +33,9 @@ from pathlib import Path
 
 import yaml
 
-from mmr_bringup.netbed import NetBed, available
+from mmr_bringup.netbed import FIVE_HOST_PLACES, FIVE_HOSTS, NetBed, available
 
-HOSTS = ['ops', 'backend', 'coord', 'robot1', 'robot2']
-PLACE = {
-    'sim': 'backend',
-    'coordinator': 'coord',
-    'mmr1/controller': 'robot1',
-    'mmr2/controller': 'robot2',
-}
+HOSTS, PLACE = FIVE_HOSTS, FIVE_HOST_PLACES
 DEFAULT_ROWS = ['0/0/0', '1/0/0', '5/0/0', '1/1/0', '0/0/1', '0/0/5', '2/1/1', '300/0/0']
 
 

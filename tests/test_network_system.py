@@ -15,7 +15,7 @@ import pytest
 import yaml
 from graph_run import RunningGraph, draw_domain, graph_env, mmr_run, timeout_mark
 
-from mmr_bringup.netbed import NetBed, available
+from mmr_bringup.netbed import FIVE_HOST_PLACES, FIVE_HOSTS, NetBed, available
 
 pytestmark = pytest.mark.system
 
@@ -23,13 +23,7 @@ WHY_NOT = available()
 RUN = ['run', 'ch4_sim', '--duration', '2']
 #: Five hosts: the operator (mmr run, recorder, state publisher), the backend, the
 #: coordinator, one per robot controller.
-HOSTS = ['ops', 'backend', 'coord', 'robot1', 'robot2']
-PLACE = {
-    'sim': 'backend',
-    'coordinator': 'coord',
-    'mmr1/controller': 'robot1',
-    'mmr2/controller': 'robot2',
-}
+HOSTS, PLACE = FIVE_HOSTS, FIVE_HOST_PLACES
 
 
 def _netns_of(pid: int) -> int | None:

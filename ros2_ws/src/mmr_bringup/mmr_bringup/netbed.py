@@ -40,6 +40,15 @@ import yaml
 __all__ = ['NetBed', 'available', 'main']
 
 SUBNET = '10.77.0'
+#: The transport graph on five hosts (tests/test_network_system.py, bench/bench_network.py): the
+#: operator (mmr run, recorder, state publisher), the backend, the coordinator, one per robot.
+FIVE_HOSTS = ['ops', 'backend', 'coord', 'robot1', 'robot2']
+FIVE_HOST_PLACES = {
+    'sim': 'backend',
+    'coordinator': 'coord',
+    'mmr1/controller': 'robot1',
+    'mmr2/controller': 'robot2',
+}
 #: What every node on the bed needs in its environment (module doc).
 NODE_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 

@@ -234,12 +234,7 @@ class ControllerNode(Node):
     def _take(self, name: str, m) -> None:
         self._arrived[name] = time.monotonic()
         ns = stamp_ns(m.header)
-        if (
-            self.trigger == 'lockstep'
-            and name == 'joint_states'
-            and self._inbox.answered >= 0
-            and self._inbox.period(ns) == self._inbox.answered
-        ):
+        if self.trigger == 'lockstep' and name == 'joint_states' and self._inbox.answered_last(ns):
             # The sim re-publishes a state while a command of its period is missing: ours may
             # have been lost on the way (best effort, mmr_ros.qos). The same message again.
             self._pub_cmd.publish(self._cmd_msg)

@@ -225,12 +225,7 @@ class CoordinatorNode(Node):
 
     def _take(self, name, m) -> None:
         ns = stamp_ns(m.header)
-        if (
-            self.trigger == 'lockstep'
-            and name == 'state'
-            and self._inbox.answered >= 0
-            and self._inbox.period(ns) == self._inbox.answered
-        ):
+        if self.trigger == 'lockstep' and name == 'state' and self._inbox.answered_last(ns):
             # A re-published object state (the sim waits for a command): a contact reference
             # of that period may have been lost (best effort, mmr_ros.qos). The same ones again.
             for r in self.robots:

@@ -62,6 +62,12 @@ class PeriodInbox:
             return {n: b[ns] for n, b in self._boxes.items()}
         return None
 
+    def answered_last(self, ns: int) -> bool:
+        """``ns`` is of the period answered last: a re-published input of it (lockstep: the sim
+        re-publishes a state while a command of its period is missing, and the answer may have
+        been lost on the way, so a node sends it again)."""
+        return self.answered >= 0 and self.period(ns) == self.answered
+
     def done(self, ns: int) -> None:
         """Mark the period of ``ns`` answered and forget every input up to it."""
         self.answered = max(self.answered, self.period(ns))

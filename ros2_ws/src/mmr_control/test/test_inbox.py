@@ -108,3 +108,13 @@ def test_timer_mode_keeps_the_last_arrival_not_the_highest_stamp():
     box.take('a', 3 * T, {'ns': 3 * T}, False, act)
     box.tick('a', lambda m: m['ns'], act)
     assert calls == [10_000, 2, 3]
+
+
+def test_only_the_period_answered_last_counts_as_answered_again():
+    box = PeriodInbox(['a', 'b'], 10)
+    assert not box.answered_last(0)  # nothing answered yet
+    box.put('a', 20, 'x')
+    box.put('b', 20, 'y')
+    box.done(20)
+    assert box.answered_last(20) and box.answered_last(21)  # the same period k = 2
+    assert not box.answered_last(10) and not box.answered_last(30)  # older, or not yet
