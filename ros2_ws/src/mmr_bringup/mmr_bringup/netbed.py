@@ -289,8 +289,14 @@ def main(argv: list[str] | None = None) -> int:
     if why is not None:
         print(f'netbed: {why}', file=sys.stderr)
         return 2
+    bad = [p for p in args.place if '=' not in p]
+    if bad:
+        ap.error(f'--place: LABEL=HOST, got {bad}')
     place = dict(p.split('=', 1) for p in args.place)
-    bed = NetBed(args.hosts, args.delay_ms, args.jitter_ms, args.loss, args.rate)
+    try:
+        bed = NetBed(args.hosts, args.delay_ms, args.jitter_ms, args.loss, args.rate)
+    except ValueError as e:
+        ap.error(str(e))
     with tempfile.TemporaryDirectory(prefix='netbed_') as tmp:
         path = Path(tmp) / 'layout.yaml'
         try:
