@@ -73,13 +73,16 @@ class Stuck(rclpy.node.Node):
             time.sleep(60)  # stuck as the DDS deadlock is, with the GIL released
         super().destroy_node()
 
-def boom():
-    raise nm.NodeFault('boom')
+def tick():
+    # 'up' once spinning: printed at construction, a SIGINT right after it could land before
+    # spin_node's loop (a stop during construction: CI38, exit -2 instead of 4).
+    print('up', flush=True)
+    if sys.argv[1] == 'fault':
+        raise nm.NodeFault('boom')
 
 def make():
     node = Stuck('stuck_probe')
-    node.create_timer(0.05, boom if sys.argv[1] == 'fault' else (lambda: None))
-    print('up', flush=True)
+    node.create_timer(0.05, tick)
     return node
 
 nm.spin_node(make, 'stuck_probe')
