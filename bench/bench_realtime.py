@@ -34,7 +34,6 @@ import argparse
 import json
 import os
 import random
-import re
 import struct
 import subprocess
 import sys
@@ -49,7 +48,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_graph import PROGRESS, _children, _cpu_s, _node_name  # noqa: E402
 
 DEFAULT_SCENARIOS = ['ch4_exp', 'ch4_sim_3robots']
-_SIM_T = re.compile(r'at t = ([0-9.]+) s')
 
 
 class Probe:
@@ -83,7 +81,6 @@ class Probe:
             )
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
-        self.cpu0 = time.thread_time()
         self.cpu = 0.0
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
