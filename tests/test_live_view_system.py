@@ -29,6 +29,12 @@ from graph_run import draw_domain, graph_env, mmr_run, start, timeout_mark
 pytestmark = [pytest.mark.system, timeout_mark(runs=2)]
 
 SUBPROTOCOL = 'foxglove.sdk.v1'
+#: The status the server answers a subscription with when it has sent a channel's advertise
+#: but not yet registered the channel for this client (foxglove-sdk 0.30.3 sends first,
+#: registers after: measured with three busy processes on two cores, 5 % of subscriptions
+#: sent right after their advertise were refused so). The Foxglove app subscribes when a panel
+#: asks, long after; a client subscribing at once must subscribe again.
+UNKNOWN = 'Unknown channel ID: '
 TOPICS = ('/object/state', '/mmr1/joint_states', '/tf', '/robot_description')
 RUN = ['run', 'ch4_sim', '--duration', '2']
 
@@ -52,6 +58,7 @@ class _Client:
         self.server_info: dict | None = None
         self.channels: dict[str, dict] = {}  # topic -> advertised channel
         self.subs: dict[int, str] = {}  # subscription id -> topic
+        self.refused: set[int] = set()  # channel ids the server called unknown
 
     def poll(self, timeout: float) -> tuple[str, bytes] | None:
         """(topic, payload) of one message data frame, else None (text frames are handled)."""
@@ -65,6 +72,8 @@ class _Client:
                 self.server_info = msg
             elif msg['op'] == 'advertise':
                 self.channels.update({c['topic']: c for c in msg['channels']})
+            elif msg['op'] == 'status' and msg['message'].startswith(UNKNOWN):
+                self.refused.add(int(msg['message'][len(UNKNOWN) :]))
             return None
         if frame[0] != 0x01:  # only message data (0x01) is asked for
             return None
@@ -78,6 +87,14 @@ class _Client:
             self.subs[sid] = topic
             subs.append({'id': sid, 'channelId': self.channels[topic]['id']})
         self.conn.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+
+    def resubscribe_refused(self) -> list[str]:
+        """Subscribe again to the channels the server refused as unknown; their topics."""
+        topics = [t for t, c in self.channels.items() if c['id'] in self.refused]
+        self.refused.clear()
+        if topics:
+            self.subscribe(topics)
+        return topics
 
 
 def _connect(run, port: int):
@@ -115,6 +132,8 @@ def _live_session(run, port: int) -> dict:
             if not subscribed and all(t in client.channels for t in TOPICS):
                 client.subscribe(TOPICS)
                 subscribed = True
+            for topic in client.resubscribe_refused():
+                print(f'live view: {topic} refused as an unknown channel: subscribed again')
             if item is not None:
                 topic, payload = item
                 cls = _msg_class(client.channels[topic]['schemaName'])
@@ -125,6 +144,7 @@ def _live_session(run, port: int) -> dict:
                     late.poll(0.2)
                 late.subscribe(['/robot_description'])
             if late is not None and not late_got:
+                late.resubscribe_refused()
                 try:
                     item = late.poll(0.01)
                 except ConnectionClosed:

@@ -122,6 +122,7 @@ class LiveViewNode(TopicMirrorNode):
         return QOS_DEPTH
 
     def destroy_node(self) -> None:
+        self.get_logger().info(f'live view: messages received per topic {self.counts}')
         self.drop_subscriptions()
         server, self._server = getattr(self, '_server', None), None
         if server is not None:
