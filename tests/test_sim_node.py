@@ -297,6 +297,57 @@ def test_realtime_world_is_held_until_the_team_commands(ros_env, ros_domain_id, 
         assert 0.9 * TEAM_START_S < after < 3 * TEAM_START_S, after
 
 
+def test_realtime_clock_tick_comes_after_its_states(ros_env, ros_domain_id):
+    """Real time: a node on sim time whose timer fires on a /clock tick (a controller or the
+    coordinator, ``trigger: timer``) finds that tick's states already taken: the sim publishes
+    /clock after the period's states. Before (/clock first), the probe's timer ran on the state
+    of the period before in 57 and 66 of 150 ticks (two runs), and ch4_sim's controllers at a
+    20 ms period sent 9-27 % of their commands on the same state as the command before (two
+    commands on one state, then a state skipped)."""
+    from rclpy.parameter import Parameter
+
+    from mmr_ros.executor import LeanExecutor
+
+    period = 0.02
+    cmd = Commander(ros_domain_id, 2, answer=lambda i, k: (JOINTS, [0.0] * 6))
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = Node('probe', context=ctx, parameter_overrides=[Parameter('use_sim_time', value=True)])
+    newest = [0, 0]  # stamp of each robot's newest joint state [ns]
+    ticks: list[tuple[int, int, int]] = []  # (node clock, newest mmr1, newest mmr2) [ns]
+
+    def on_state(i: int, m: JointState) -> None:
+        newest[i] = max(newest[i], m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+
+    for i in range(2):
+        node.create_subscription(
+            JointState, f'/mmr{i + 1}/joint_states', lambda m, i=i: on_state(i, m), qos.STATE
+        )
+    node.create_timer(period, lambda: ticks.append((node.get_clock().now().nanoseconds, *newest)))
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(node)
+    proc = start_sim(ros_env, 'mode:=realtime', f'control_period:={period}')
+    try:
+        t_end = time.monotonic() + 120.0
+        # Ticks after the first states arrived, until 150 of them (3 s of the sim's clock).
+        while time.monotonic() < t_end and sum(1 for t in ticks if min(t[1:]) > 0) < 150:
+            ex.spin_once(timeout_sec=0.1)
+        rc, err = stop(proc)
+    finally:
+        ex.shutdown(timeout_sec=0.5)
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        cmd.close()
+    assert rc == 0, err
+    seen = [t for t in ticks if min(t[1:]) > 0]
+    assert len(seen) >= 150, f'only {len(seen)} timer ticks with states in 120 s'
+    stale = [t for t in seen if min(t[1:]) < t[0]]
+    print(f'\n{len(stale)} of {len(seen)} ticks found an older state than the clock')
+    # Each tick is one period of the sim's clock (the clock is the states' stamp).
+    assert all(t[0] == max(t[1:]) for t in seen if t not in stale), seen[:5]
+    assert len(stale) <= len(seen) // 100, stale[:5]
+
+
 @pytest.mark.parametrize('late', [1.0, None])
 def test_realtime_team_stop_gives_a_late_robot_its_start(ros_env, ros_domain_id, late):
     """Real time, team stop on (100 periods, 0.5 s): mmr2's commands start ``late`` s after

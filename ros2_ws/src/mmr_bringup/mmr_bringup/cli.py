@@ -677,8 +677,9 @@ def _behind_real_time(first, last) -> str | None:
         f'real time not held: {last.robot_names[worst]} had no fresh command in '
         f'{missed[worst]} of {steps} control periods since the start (limit {MISS_SHARE:.0%}; '
         f'{last.control_period:g} s period, {late} periods late, real-time factor '
-        f'{last.real_time_factor:.2f}): the graph needs more CPU per period than this machine '
-        'gives it (docs/sim.md: run lockstep, or a longer control_period)'
+        f'{last.real_time_factor:.2f}): its commands came after the period they answer had '
+        'ended (the round trip state -> coordinator -> controller -> sim took longer than the '
+        'period on this machine; docs/sim.md: run lockstep, or a longer control_period)'
     )
 
 

@@ -2,7 +2,10 @@
 """The ``sim`` node: the PyBullet world (:class:`mmr_sim.world.SimWorld`) on the topic contract.
 
 Step pairing (lockstep): the state published after k control periods carries the stamp
-t_k = k * control_period (also on /clock); the command answering it carries ``step = k``. The sim
+t_k = k * control_period (also on /clock); the command answering it carries ``step = k``.
+/clock is published last, after the period's states: a node on sim time whose timer fires on
+the tick (a controller in real time) has that period's states already (published first, the
+timer ran on the period before's in 38-44 % of ticks, tests/test_sim_node.py). The sim
 waits (wall clock, up to ``command_timeout``) until every robot's command for step k arrived,
 re-publishing state k every ``republish_period`` meanwhile (a lost best-effort sample cannot
 stall the loop), then applies them and advances one control period. A robot whose command did
@@ -382,9 +385,6 @@ class SimNode(Node):
 
     def _publish(self, s: WorldState) -> None:
         stamp = _stamp(s.step * self.control_period)
-        clock = self._msg_clock
-        clock.clock = stamp
-        self._pub_clock.publish(clock)
         for i, r in enumerate(s.robots):
             js = self._msg_js[i]
             js.header.stamp = stamp
@@ -416,6 +416,9 @@ class SimNode(Node):
             pq_to_pose(s.object_position, s.object_orientation, o.pose)
             array_to_twist(s.object_twist, o.twist)
             self._pub_obj.publish(o)
+        clock = self._msg_clock
+        clock.clock = stamp
+        self._pub_clock.publish(clock)
 
     def _publish_truth(self, s: WorldState, stamp) -> None:
         """The simulator's own frames (``truth_frames``): world -> truth/<frame>."""
