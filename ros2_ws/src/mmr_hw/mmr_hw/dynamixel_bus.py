@@ -15,6 +15,7 @@ construction, and a TypeError from the SDK's call chain is turned into one too.
 
 import importlib.metadata
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -244,12 +245,15 @@ class DynamixelBus:
         except PORT_ERRORS as exc:
             return [f'dynamixel port {self._port.port_name!r}: {exc}']
 
-    def disable(self) -> list[str]:
+    def disable(self, progress: Callable[[], object] | None = None) -> list[str]:
         """Torque off on every servo: :data:`mmr_hw.mx64.TORQUE_OFF`, servo by servo.
 
         Best effort: each write is tried up to :data:`STOP_TRIES` times (a status packet lost
         once is not a servo left on), every servo even when one fails; returns the failures
-        (empty = all servos acknowledged).
+        (empty = all servos acknowledged). ``progress`` is called before every write: each
+        unanswered one waits the SDK's packet timeout, so the whole sequence can outlast the
+        guardian's freeze timeout while the node is anything but frozen (the hw node beats its
+        heartbeat there).
         """
         failures = []
         if not self.is_open:
@@ -261,6 +265,8 @@ class DynamixelBus:
             for _, (addr, size) in mx64.TORQUE_OFF:
                 fn = self._ph.write2ByteTxRx if size == 2 else self._ph.write1ByteTxRx
                 for attempt in range(STOP_TRIES):
+                    if progress is not None:
+                        progress()
                     try:
                         self._call(fn, i, addr, 0)
                         break

@@ -208,11 +208,14 @@ class HwStatus:
 class _Robot:
     """One robot's devices and state inside the core."""
 
-    def __init__(self, cfg: RobotConfig, host: XBeeHost, log: LogFn) -> None:
+    def __init__(
+        self, cfg: RobotConfig, host: XBeeHost, log: LogFn, beat: Callable[[], object]
+    ) -> None:
         self.cfg = cfg
         self.p = p = cfg.values
         self.name = cfg.name
         self.log = log
+        self.beat = beat
         self.joints = tuple(p['joint_names'])
         self.m = m = len(self.joints) - 2
         self.torque = np.zeros(m + 2)  # last accepted command [N.m]
@@ -386,7 +389,7 @@ class _Robot:
                 f'its last {self.consecutive_comm} reads'
             )
         else:
-            failures += [f'{self.name} arm: {f}' for f in self.arm.disable()]
+            failures += [f'{self.name} arm: {f}' for f in self.arm.disable(self.beat)]
         return failures
 
     def repeat_safe_stop(self) -> None:
@@ -442,11 +445,20 @@ class HardwareCore:
     log : callable, optional
         ``log(level, message)`` for events (watchdog trips, faults, safe-stop failures);
         default: the ``logging`` module.
+    beat : callable, optional
+        Called before every verified torque-off write of a safe stop (the hw node's heartbeat
+        to its guardian: that sequence can take longer than the guardian's freeze timeout).
     """
 
-    def __init__(self, cfg: HwConfig, log: LogFn | None = None) -> None:
+    def __init__(
+        self,
+        cfg: HwConfig,
+        log: LogFn | None = None,
+        beat: Callable[[], object] | None = None,
+    ) -> None:
         self.cfg = cfg
         self.log = log or _default_log
+        self.beat = beat or (lambda: None)
         self.control_rate = float(cfg.control_rate)
         #: ``now`` of the team's first accepted command (the team stop counts from it).
         self._team_commanded: float | None = None
@@ -490,7 +502,7 @@ class HardwareCore:
                     port = open_port(url, rc['base_baud'], timeout=0)
                     self._host_ports.append(port)
                     self.hosts[url] = XBeeHost(port, rc['xbee_api_mode'] == 2)
-                self.robots.append(_Robot(rc, self.hosts[url], self.log))
+                self.robots.append(_Robot(rc, self.hosts[url], self.log, self.beat))
             for r in self.robots:
                 r.arm.open()
         except BaseException:

@@ -44,7 +44,9 @@ class HwNode(Node):
     def __init__(self) -> None:
         super().__init__('hw')
         self.cfg = cfg = self._configure()
-        self.core = HardwareCore(cfg, log=self._log)
+        # The core beats the heartbeat through a safe stop's torque-off writes too (CI36: a
+        # guardian killed the node 501 ms into that sequence, the torque already broadcast off).
+        self.core = HardwareCore(cfg, log=self._log, beat=self._beat)
         now = time.monotonic()
         self.core.configure(now)
         # Before torque is enabled: the servos get torque off even if this process is killed.
@@ -216,8 +218,11 @@ class HwNode(Node):
 
     def _beat(self) -> None:
         """One heartbeat byte to the guardian (it kills a node whose heartbeat stops)."""
+        fd = getattr(self, '_heartbeat', None)
+        if fd is None:
+            return  # no guardian yet (configure), or none any more (destroy_node)
         try:
-            os.write(self._heartbeat, b'.')
+            os.write(fd, b'.')
         except BlockingIOError:
             pass  # the guardian has not read yet: the pipe holds beats enough
 

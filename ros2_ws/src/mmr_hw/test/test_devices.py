@@ -198,6 +198,33 @@ def test_disable_retries_a_lost_status_packet_and_reports_a_dead_servo(arm):
     assert writes[-1] == (max(emu.servos), 24)
 
 
+def test_disable_calls_progress_before_every_write_so_a_slow_stop_keeps_beating(arm):
+    """Every unanswered torque-off write waits the SDK's packet timeout: with eight answers
+    lost the sequence outlasts the guardian's freeze timeout, yet ``progress`` (the hw node's
+    heartbeat) is called before every write, never more than one packet timeout apart."""
+    from mmr_hw.guardian import FREEZE_TIMEOUT
+
+    bus, emu, dev = arm
+    bus.enable_torque_mode()
+    start = len([p for p in packets(dev.taps()[0]) if p[4] == 0x03])
+    beats: list[float] = []
+    emu.drop_next(8)
+    t0 = time.monotonic()
+    failures = bus.disable(lambda: beats.append(time.monotonic()))
+    t1 = time.monotonic()
+    writes = [p for p in packets(dev.taps()[0]) if p[4] == 0x03][start:]
+    assert len(beats) == len(writes)  # one beat per write on the wire, retries included
+    # Each lost answer is one write more, but the last of a write given up after STOP_TRIES.
+    assert len(writes) == len(IDS) * len(mx64.TORQUE_OFF) + 8 - len(failures)
+    assert t1 - t0 > FREEZE_TIMEOUT, t1 - t0  # the whole sequence: longer than the guardian
+    gaps = np.diff([t0, *beats, t1])
+    print(
+        f'\ntorque off with 8 answers lost: {t1 - t0:.2f} s, beats at most {gaps.max():.3f} s apart'
+    )
+    assert gaps.max() < 0.5 * FREEZE_TIMEOUT, gaps.max()
+    assert all(emu.servos[i].word(24) == 0 for i in emu.servos)
+
+
 def test_open_retries_a_lost_status_packet_and_names_a_silent_servo(arm):
     bus, emu, dev = arm
     bus.close()

@@ -55,10 +55,16 @@ class Rig:
             explicit[f'{n}.base_address'] = f'{ADDRS[n]:#x}'
         self.cfg = resolve(explicit)
         self.log: list[tuple[str, str]] = []
-        self.core = HardwareCore(self.cfg, log=lambda level, msg: self.log.append((level, msg)))
+        self.beats = 0  # the core's heartbeat calls (the hw node's guardian heartbeat)
+        self.core = HardwareCore(
+            self.cfg, log=lambda level, msg: self.log.append((level, msg)), beat=self._beat
+        )
         now = time.monotonic()
         self.core.configure(now)
         self.core.activate(now)
+
+    def _beat(self) -> None:
+        self.beats += 1
 
     def board(self, name: str):
         return self.radio.boards[ADDRS[name]]
@@ -359,6 +365,23 @@ def test_nobody_commanding_is_no_team_stop(two):
     assert not two.core.fault
 
 
+def test_a_team_fault_beats_the_heartbeat_through_every_torque_off_write(two):
+    # Each unanswered write of the verified torque off waits the SDK's packet timeout; the
+    # guardian must not take that for a frozen node (CI36: killed 501 ms into the sequence).
+    two.cycles(0.3, TAU)
+    before = two.beats
+    marks = {n: len(b.instructions) for n, b in two.buses.items()}
+    two.core.team_fault('mmr1', 'a test fault')
+    writes = [  # the verified writes, servo by servo (a retried one counted each time)
+        i
+        for n, b in two.buses.items()
+        for i in b.instructions[marks[n] :]
+        if i.inst == dp.WRITE and i.dxl_id != dp.BROADCAST_ID
+    ]
+    assert len(writes) >= 2 * len(IDS) * len(mx64.TORQUE_OFF)  # every servo of both robots
+    assert two.beats - before == len(writes)
+
+
 def test_deactivate_order_wheels_then_servos(two):
     two.cycles(0.3, TAU)
     calls = []
@@ -368,7 +391,7 @@ def test_deactivate_order_wheels_then_servos(two):
             calls.append((n, 'wheels', k['enable'])),
             f(*a, **k),
         )[1]
-        r.arm.disable = lambda n=r.name, f=disable: (calls.append((n, 'arm')), f())[1]
+        r.arm.disable = lambda *a, n=r.name, f=disable: (calls.append((n, 'arm')), f(*a))[1]
     marks = {n: len(b.instructions) for n, b in two.buses.items()}
     assert two.core.deactivate() == []
     assert calls == [
