@@ -135,10 +135,16 @@ class ControllerNode(Node):
         layout.header.stamp = self.get_clock().now().to_msg()
         self._pub_layout = self.create_publisher(ControllerLayout, 'controller_layout', qos.LATCHED)
         self._pub_layout.publish(layout)
+        # ee_wrench before the others: the executor serves ready subscriptions in creation order,
+        # and the backend publishes period k's wrench before the object state the coordinator
+        # answers with contact reference k, so the wrench of period k is as a rule taken before
+        # the law runs on k. The recorded wrench error (the newest wrench, not paired by stamp)
+        # then differs between two lockstep runs of ch4_sim 3 s in 1 of 1212 periods; created
+        # after contact_reference, in 80 of 1208 (the period before's wrench).
+        self.create_subscription(WrenchStamped, 'ee_wrench', self._on_wrench, qos.STATE)
         self.create_subscription(JointState, 'joint_states', self._on_js, qos.STATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.STATE)
         self.create_subscription(ContactReference, 'contact_reference', self._on_ref, qos.CONTROL)
-        self.create_subscription(WrenchStamped, 'ee_wrench', self._on_wrench, qos.STATE)
         if self.trigger == 'timer':
             self.create_timer(self.period, self._on_timer)
         self.get_logger().info(
