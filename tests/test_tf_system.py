@@ -232,8 +232,13 @@ def test_bad_inputs_never_reach_tf(ros_env, ros_domain_id):
         while not viewer.static and time.monotonic() < deadline and proc.poll() is None:
             viewer.spin(0.2)
         assert viewer.static, 'no /tf_static from the state publisher'
-        # One good pair first: it arrives on /tf with its stamp.
-        while not viewer.tf and time.monotonic() < deadline and proc.poll() is None:
+        # One good pair first: it arrives on /tf with its stamp. The node opens its readers
+        # once /tf has a subscriber, each matched on its own: the first /tf may hold the joints
+        # before the platform (CI41), so until both are there.
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen = {t.child_frame_id for t in viewer.tf}
+            if {'mmr1/base_link', 'mmr1/link_4'} <= seen:
+                break
             pub_js.publish(joint_state([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]))
             pub_od.publish(odom())
             viewer.spin(0.2)
