@@ -165,7 +165,7 @@ def test_refused_run_configuration_is_one_line_and_exit_2(tmp_path, params, hw_y
     assert lines[-1].startswith('hw: ConfigError: ') and message in lines[-1], proc.stderr
 
 
-def _rig(tmp_path_factory):
+def _rig(tmp_path_factory, radio_timeout: float = 0.5):
     """The hw node of one robot over the emulators, with a probe node (a generator)."""
     radio, bus = BaseRadio([ADDR], escaped=True), MX64Bus(IDS)
     base_dev, dxl_dev = PtyDevice(radio).start(), PtyDevice(bus).start()
@@ -217,6 +217,8 @@ def _rig(tmp_path_factory):
         # 0.4 s of a silent bus (40 cycles) before the latched fault, not 5 cycles as on the lab.
         '-p',
         'max_comm_errors:=40',
+        '-p',
+        f'radio_timeout:={radio_timeout}',
     ]
     # The probe's participant first: making one holds this process's GIL for a while on a busy
     # machine, and the emulated servos, threads of this process, must answer the node's
@@ -257,7 +259,11 @@ def _rig(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
-    yield from _rig(tmp_path_factory)
+    # Shared by the module: one latched fault fails every later test. The emulated radio answers
+    # from threads of this process, and with both cores busy it fell silent for 0.5 s (CI41:
+    # "radio silent ... 0.501 s" latched, four tests failed after it): 2 s here; the radio's own
+    # timeout is tested on a fresh rig at the default 0.5 s.
+    yield from _rig(tmp_path_factory, radio_timeout=2.0)
 
 
 @pytest.fixture
