@@ -9,6 +9,7 @@
 
   <exec_depend>mmr_control</exec_depend>
   <exec_depend>mmr_description</exec_depend>
+  <exec_depend>mmr_hw</exec_depend>
   <exec_depend>mmr_msgs</exec_depend>
   <exec_depend>mmr_ros</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -26,6 +26,6 @@ setup(
     description='PyBullet simulation of N mobile manipulators carrying one object; the sim node.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': ['sim = mmr_sim.sim_node:main'],
+        'console_scripts': ['sim = mmr_sim.sim_node:main', 'twin = mmr_sim.twin:main'],
     },
 )

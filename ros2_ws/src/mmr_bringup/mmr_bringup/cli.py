@@ -251,6 +251,8 @@ def _formation_refusals(args: argparse.Namespace) -> list[str]:
     ):
         if getattr(args, attr, None) is not None:
             out.append(flag)
+    if getattr(args, 'twin', False):
+        out.append('--twin')
     if args.backend != 'sim':
         out.append(f'--backend {args.backend}')
     return out
@@ -377,6 +379,25 @@ def run(args: argparse.Namespace) -> int:
     if bag.exists():
         print(f'mmr run: {bag} exists already; choose another --out', file=sys.stderr)
         return 2
+    twin = getattr(args, 'twin', False)
+    twin_options = []
+    for flag, attr in (
+        ('--radio-latency', 'radio_latency'),
+        ('--radio-loss', 'radio_loss'),
+        ('--twin-physics-rate', 'twin_physics_rate'),
+    ):
+        v = getattr(args, attr, None)
+        if v is not None:
+            if not twin:
+                print(f'mmr run: {flag} is an option of --twin', file=sys.stderr)
+                return 2
+            twin_options += [flag.replace('--twin-', '--'), repr(v)]
+    if twin and args.backend != 'hw':
+        print(
+            'mmr run: --twin stands in for the lab hardware: use it with --backend hw',
+            file=sys.stderr,
+        )
+        return 2
     env = _run_env(args.domain_id)
     layout = None
     if getattr(args, 'hosts', None):
@@ -399,7 +420,7 @@ def run(args: argparse.Namespace) -> int:
                 scenario,
                 args.backend,
                 bag,
-                args.hw_config,
+                out / 'twin_hw.yaml' if twin else args.hw_config,
                 realtime=args.realtime,
                 gui=args.gui,
                 auto_start=False,
@@ -409,6 +430,7 @@ def run(args: argparse.Namespace) -> int:
                 truth_frames=args.truth_frames,
                 live=live,
             ),
+            world=twin,
         )
         kill = _kill_target(getattr(args, 'kill', None), specs)
         freeze = _kill_target(getattr(args, 'freeze', None), specs, '--freeze')
@@ -435,6 +457,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
 
     from mmr_bringup.monitor import RunMonitor
+    from mmr_bringup.twin_run import TwinError, TwinProcess
 
     if formation:
         what = (
@@ -481,7 +504,19 @@ def run(args: argparse.Namespace) -> int:
     start_future = None
     run_start_status = None  # /sim/status when the trajectory started
     safe_state_by = None  # after a coordinator error: wait for the backend's stop until then
+    twin_proc = None
+    twin_summary = None
     try:
+        if twin:
+            twin_proc = TwinProcess(
+                executable_path('mmr_sim', 'twin'),
+                out,
+                scenario.control_period,
+                Path(args.hw_config) if args.hw_config else None,
+                env,
+                twin_options,
+            )
+            twin_proc.wait_ready()
         graph = _Graph(specs, params_file, env, out / 'logs', layout)
         while not interrupted:
             time.sleep(0.05)
@@ -493,6 +528,12 @@ def run(args: argparse.Namespace) -> int:
             ):
                 graph.kill(kill[0], freeze)
                 killed = kill[0]
+            if twin_proc is not None and twin_proc.exited() is not None:
+                failure = (
+                    f'the twin exited with code {twin_proc.exited()}: {twin_proc.tail()} '
+                    f'(see {twin_proc.log})'
+                )
+                break
             dead = [d for d in graph.exited() if d[0].label() != killed]
             if dead:
                 spec, code, log = dead[0]
@@ -572,9 +613,13 @@ def run(args: argparse.Namespace) -> int:
                 f'  [{monitor.phase:>8}] t = {monitor.elapsed:6.2f} / {scenario.duration:g} s '
                 f'({pct:5.1f} %){rtf} | wall {wall:6.1f} s'
             )
+    except TwinError as exc:
+        failure = f'{exc} (see {out / "logs" / "twin.log"})'
     finally:
         progress.done()
         codes = graph.stop() if graph is not None else {}
+        if twin_proc is not None:
+            twin_summary = twin_proc.stop()
         executor.shutdown()
         spinner.join(timeout=5.0)
         signal.signal(signal.SIGINT, previous)
@@ -622,6 +667,7 @@ def run(args: argparse.Namespace) -> int:
                     'law': scenario.law,
                     'robots': len(scenario.robots),
                     'exit_codes': codes,
+                    **({'twin': twin_summary} if twin else {}),
                 }
             metrics = write_metrics(out, bag, info, failure)
             if metrics.get('failure') and not failure:
@@ -829,6 +875,22 @@ def main(argv: list[str] | None = None) -> int:
         help='run each node on a host of this layout YAML (docs/network.md)',
     )
     p_run.add_argument('--hw-config', help='hardware YAML for --backend hw (docs/hw.md)')
+    p_run.add_argument(
+        '--twin',
+        action='store_true',
+        help='with --backend hw: the lab twin behind the real protocols instead of the robots '
+        '(a PyBullet world on pseudo-terminals; --hw-config is then the lab config it copies; '
+        'docs/hw.md)',
+    )
+    p_run.add_argument(
+        '--radio-latency', type=float, help='--twin: the radio latency [s] (default 0.01)'
+    )
+    p_run.add_argument('--radio-loss', type=float, help='--twin: radio frame loss 0..1 (default 0)')
+    p_run.add_argument(
+        '--twin-physics-rate',
+        type=float,
+        help="--twin: the twin's physics rate [Hz] (default 1000)",
+    )
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
     # Testing options (module docstring), not shown by --help.
     p_run.add_argument('--kill', help=argparse.SUPPRESS)

@@ -545,11 +545,13 @@ def write_run_files(
     scenario: Scenario | FormationScenario,
     out_dir: Path,
     specs_for: Callable[[Path], list[NodeSpec]],
+    world: bool = False,
 ) -> tuple[list[NodeSpec], Path]:
     """Write what a run runs with: ``scenario.yaml`` (as authored, overrides applied),
     ``world.yaml`` (the sim's world) and ``params.yaml`` (a ``ros__parameters`` section per node).
 
     ``specs_for(world_file)`` gives the node list (:func:`node_specs` with the run's options).
+    ``world``: write ``world.yaml`` also without a sim node (the lab twin's world).
     Returns the node list and the params.yaml path. Everything is resolved before the first file
     is written: a run refused on the way (e.g. a grasp out of reach) writes nothing.
     """
@@ -557,16 +559,16 @@ def write_run_files(
     # The world first, on any backend (its truth scales reach the controllers too), checked as
     # the sim checks it.
     if isinstance(scenario, FormationScenario):
-        world = scenario.world()
+        world_dict = scenario.world()
     else:
-        world = sim_world(scenario, placements(scenario))
-    _check_world(scenario, world)
+        world_dict = sim_world(scenario, placements(scenario))
+    _check_world(scenario, world_dict)
     specs = specs_for(world_file)
     with_sim = any(s.executable == 'sim' for s in specs)
     params = {s.fqn(): {'ros__parameters': dict(s.parameters)} for s in specs}
     write_effective_scenario(scenario, out_dir)
-    if with_sim:
-        _write_yaml(world_file, world)
+    if with_sim or world:
+        _write_yaml(world_file, world_dict)
     path = out_dir / 'params.yaml'
     _write_yaml(path, params)
     return specs, path

@@ -94,6 +94,14 @@ class Actuator:
         lo = max(-s, -s * (1.0 + qd / w))
         return lo, hi
 
+    def drive(self, u: float, qd: float) -> float:
+        """The torque [N·m] at joint rate ``qd`` [rad/s] with ``u`` [-] of the supply voltage at
+        the motor's terminals (a PWM H-bridge's duty cycle times the supply over the nominal
+        supply): ``τ = τ_s (u − q̇/ω_0)`` within ``±τ_s`` (the current limit). ``u = ±1`` gives
+        the edges of :meth:`torque_band`; the back-EMF term is the same at any duty."""
+        s = self.stall_torque
+        return min(max(s * (u - qd / self.no_load_speed), -s), s)
+
     def clamp(self, tau: float, qd: float) -> float:
         """``tau`` [N·m] limited to :meth:`torque_band` at ``qd``."""
         lo, hi = self.torque_band(qd)

@@ -222,6 +222,7 @@ class SimWorld:
             self._dist = self._resolve_disturbances()
             self.step_count = 0
             self.grasp_error_max = 0.0
+            self._qd: dict[int, np.ndarray] = {}  # joint rates after the last physics_step
             self._sub = config.substeps
             # T_com_link of the object base: object frame {O} from the base inertial frame.
             self._state: WorldState | None = None
@@ -614,6 +615,33 @@ class SimWorld:
         self._state = replace(s, step=self.step_count, time=self.time)
         return self._state
 
+    def physics_step(self, efforts: Sequence[Sequence[float]]) -> list[tuple[np.ndarray, ...]]:
+        """One physics step (``physics_dt``) with each robot's actuated-joint torques [N·m],
+        new on every step: what the twin's devices give (:mod:`mmr_sim.twin`). They act through
+        the robot's motors where the set has them (the torque-speed band, viscous friction),
+        within the joints' limits otherwise. Returns each robot's ``(q, q̇)`` after the step.
+        The control clock (:attr:`time`) does not advance; :meth:`state` measures afresh."""
+        c = self._c
+        for r, tau in zip(self.robots, efforts, strict=True):
+            r.tau[:] = np.clip(np.asarray(tau, dtype=float), -r.limits, r.limits)
+            if r.motors is not None:
+                qd = self._qd.get(r.body)
+                if qd is None:
+                    qd = [js[1] for js in c.getJointStates(r.body, r.joints)]
+                applied = r.motors.torque(r.tau, qd).tolist()
+            else:
+                applied = r.tau.tolist()
+            c.setJointMotorControlArray(r.body, r.joints, pb.TORQUE_CONTROL, forces=applied)
+        c.stepSimulation()
+        self._state = None
+        out = []
+        for r in self.robots:
+            js = c.getJointStates(r.body, r.joints)
+            q, qd = np.array([j[0] for j in js]), np.array([j[1] for j in js])
+            self._qd[r.body] = qd
+            out.append((q, qd))
+        return out
+
     def step_physics_only(self, n: int) -> None:
         """``n`` bare ``stepSimulation`` calls (no torques, no measurements): the speed limit."""
         for _ in range(n):
@@ -669,6 +697,22 @@ class SimWorld:
             self.step_count, self.time, robots, op, oq, otw, gerr, self.grasp_error_max, aerr
         )
         return self._state
+
+    def object_and_grasp_error(self) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """The object's position [m], quaternion (x y z w) and the largest grasp error [m] now:
+        the part of :meth:`state` the twin records (about a tenth of its cost). None without an
+        object."""
+        if self._object is None:
+            return None
+        T_wo = self._link_frame(self._object, -1)
+        gerr = 0.0
+        for r in self.robots:
+            if r.constraint is not None:
+                T_wg = self._link_frame(r.body, r.grasp_link)
+                T_wa = T_wo @ r.T_o_attach
+                gerr = max(gerr, float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3])))
+        op, oq = _pq(T_wo)
+        return op, oq, gerr
 
     def _wheel_load(self, r: _Robot) -> np.ndarray:
         """Normal force on each driven wheel of ``r`` at the last physics step [N]: the sum

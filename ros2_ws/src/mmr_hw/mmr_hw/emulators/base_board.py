@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from mmr_hw import payload as pl
 from mmr_hw import xbee
+from mmr_hw.emulators.radio_link import RadioLink
 
 GEAR = 30.0
 COUNTS_PER_MOTOR_REV = 400
@@ -43,6 +44,11 @@ class Wheel:
     duty: float = 0.0  # [-] −1..1
 
     def step(self, dt: float, kp: float, ki: float, enabled: bool, supply: float) -> None:
+        self.control(dt, kp, ki, enabled)
+        self.plant(dt, supply)
+
+    def control(self, dt: float, kp: float, ki: float, enabled: bool) -> None:
+        """The board's PI on the wheel speed from the encoder (``omega_m``): the duty cycle."""
         if enabled:
             err = self.speed_sp - self.omega_m / GEAR
             u = kp * err + ki * (self.integ + err * dt)
@@ -51,6 +57,10 @@ class Wheel:
             self.duty = max(-1.0, min(1.0, u))
         else:
             self.duty, self.integ = 0.0, 0.0
+
+    def plant(self, dt: float, supply: float) -> None:
+        """This emulator's own motor and wheel, unloaded (the twin drives a physics wheel
+        instead: ``Board.own_plant``)."""
         current = (supply * self.duty - K_MOTOR * self.omega_m) / R_MOTOR
         self.omega_m += dt * (K_MOTOR * current - B_MOTOR * self.omega_m) / J_MOTOR
         self.theta_m += dt * self.omega_m
@@ -80,6 +90,9 @@ class Board:
         self.watchdog_tripped = True
         self.next_telemetry_ms = 0.0
         self.commands: list[pl.WheelCommand] = []
+        #: Step the emulator's own motor model (False: something else sets each wheel's
+        #: ``omega_m``/``theta_m`` and takes its ``duty``: the twin's physics).
+        self.own_plant = True
 
     def faults(self) -> int:
         f = pl.FAULT_WATCHDOG if self.watchdog_tripped else 0
@@ -149,7 +162,9 @@ class Board:
             self.right.speed_sp = self.left.speed_sp = 0.0
         supply = self.supply_mv / 1000.0
         for w in (self.right, self.left):
-            w.step(dt, self.kp, self.ki, self.enabled, supply)
+            w.control(dt, self.kp, self.ki, self.enabled)
+            if self.own_plant:
+                w.plant(dt, supply)
         if self.telemetry_period_ms and self.time_ms >= self.next_telemetry_ms:
             self.next_telemetry_ms = self.time_ms + self.telemetry_period_ms
             return [self.telemetry()]
@@ -169,10 +184,14 @@ class BaseRadio:
         64-bit XBee addresses of the boards.
     escaped : bool
         API mode 2 (True) or 1.
+    link : RadioLink, optional
+        The air between the host radio and the boards (rate, latency, loss: the twin); None:
+        every frame arrives at once.
     """
 
-    def __init__(self, addresses, escaped: bool) -> None:
+    def __init__(self, addresses, escaped: bool, link: RadioLink | None = None) -> None:
         self.escaped = escaped
+        self.link = link
         self.boards = {int(a): Board(int(a), 0x1000 + k) for k, a in enumerate(addresses)}
         self.deframer = xbee.Deframer(escaped)
         self._last = None
@@ -242,27 +261,70 @@ class BaseRadio:
         for pkt in self.deframer.feed(data):
             if pkt.get_frame_type_value() != xbee.TRANSMIT_REQUEST:
                 continue
-            board = self.boards.get(xbee.addr64_int(pkt.x64bit_dest_addr))
-            if board is None:
+            if self.link is None:
+                out += self._deliver(pkt, now)
+            else:
+                self.link.send(now, len(pkt.rf_data or b''), ('up', pkt))
+        return bytes(out)
+
+    def _deliver(self, pkt, now: float) -> bytes:
+        """A Transmit Request at its board: its Transmit Status and the frames of the board's
+        replies (through the air when there is a link)."""
+        board = self.boards.get(xbee.addr64_int(pkt.x64bit_dest_addr))
+        if board is None:
+            return b''
+        out = bytearray()
+        if pkt.frame_id:
+            out += xbee.transmit_status(pkt.frame_id, board.source16, self.escaped)
+        for reply in board.receive(bytes(pkt.rf_data or b'')):
+            out += self._reply(board, reply, now)
+        return bytes(out)
+
+    def _reply(self, board: Board, data: bytes, now: float) -> bytes:
+        if self.link is None:
+            return self._frame(board, data)
+        self.link.send(now, len(data), ('down', board, data))
+        return b''
+
+    def arrived(self, now: float) -> bytes:
+        """What the air delivered by ``now``: requests to their boards (replies go back on the
+        air), replies to the host (their frames)."""
+        if self.link is None:
+            return b''
+        out = bytearray()
+        for item in self.link.due(now):
+            if self.gone:
                 continue
-            if pkt.frame_id:
-                out += xbee.transmit_status(pkt.frame_id, board.source16, self.escaped)
-            for reply in board.receive(bytes(pkt.rf_data or b'')):
-                out += self._frame(board, reply)
+            if item[0] == 'up':
+                out += self._deliver(item[1], now)
+            else:
+                out += self._frame(item[1], item[2])
         return bytes(out)
 
     def on_tick(self, now: float) -> bytes:
-        out = bytearray(self._inject)
-        self._inject.clear()
+        out = bytearray(self.injected())
         if self._last is None:
             self._last = now
         dt, self._last = now - self._last, now
         n = max(1, min(200, math.ceil(dt / 0.001)))
+        for _ in range(n):
+            out += self.step_boards(dt / n, now)
+        out += self.arrived(now)
+        return bytes(out)
+
+    def injected(self) -> bytes:
+        """The raw bytes :meth:`inject` queued (once)."""
+        out = bytes(self._inject)
+        self._inject.clear()
+        return out
+
+    def step_boards(self, dt: float, now: float) -> bytes:
+        """Every board ``dt`` [s] on; the frames of what they send (telemetry at its period)."""
+        out = bytearray()
         for board in self.boards.values():
-            for _ in range(n):
-                for reply in board.step(dt / n):
-                    if not self.gone:
-                        out += self._frame(board, reply)
+            for reply in board.step(dt):
+                if not self.gone:
+                    out += self._reply(board, reply, now)
         return bytes(out)
 
 

@@ -52,6 +52,7 @@ class Servo:
         struct.pack_into('<H', self.table, 30, round(q0 / (2 * math.pi) * 4096) % 4096)
         self.error = 0
         self.tau = 0.0
+        self.stale = False  # present values behind the shaft's state (follow)
         self._update_present()
 
     def word(self, addr: int) -> int:
@@ -76,7 +77,20 @@ class Servo:
         self.q += self.dq * dt
         self._update_present()
 
+    def follow(self, q: float, dq: float, tau: float) -> None:
+        """Take the shaft's angle [rad], rate [rad/s] and the torque it gave [N·m] from outside
+        (the twin's physics) instead of :meth:`step`; the control table follows when read."""
+        self.q, self.dq, self.tau = q, dq, tau
+        self.stale = True
+
+    def fresh_table(self) -> bytearray:
+        """The control table with the present values of the shaft."""
+        if self.stale:
+            self._update_present()
+        return self.table
+
     def _update_present(self) -> None:
+        self.stale = False
         t = self.table
         struct.pack_into('<H', t, 36, round(self.q * 4096 / (2 * math.pi)) % 4096)
         struct.pack_into('<H', t, 38, mx64.bit10_from_signed(round(self.dq / mx64.SPEED_UNIT)))
@@ -127,15 +141,24 @@ class MX64Bus:
         self._corrupt = 0
         self.pulled = False
         self.instructions: list[dp.Instruction] = []
+        #: Step each servo's own unloaded-joint model (False: the twin's physics moves them,
+        #: :meth:`Servo.follow`).
+        self.own_plant = True
+        #: Called before an instruction is served (the twin brings the servos' shafts up to
+        #: date there, instead of on every physics step).
+        self.before_serve = None
+        self.writes = 0  # instructions that may have changed a control table [-]
 
     # -- fault injection ---------------------------------------------------------------------
     def set_error(self, dxl_id: int, bits: int) -> None:
+        self.writes += 1
         s = self.servos[dxl_id]
         s.error |= bits
         if bits & mx64.SHUTDOWN_ERRORS:
             s.table[24] = 0
 
     def clear_error(self, dxl_id: int) -> None:
+        self.writes += 1
         self.servos[dxl_id].error = 0
 
     def drop_next(self, n: int = 1) -> None:
@@ -170,6 +193,10 @@ class MX64Bus:
         out = bytearray()
         for ins in self.parser.feed(data):
             self.instructions.append(ins)
+            if self.before_serve is not None:
+                self.before_serve()
+            if ins.inst in (dp.WRITE, dp.SYNC_WRITE):
+                self.writes += 1
             out += self.handle(ins)
         return bytes(out)
 
@@ -196,7 +223,7 @@ class MX64Bus:
                 if addr + length > mx64.CONTROL_TABLE_SIZE:
                     out += self._status(i, mx64.ERR_RANGE)
                 else:
-                    out += self._status(i, 0, bytes(s.table[addr : addr + length]))
+                    out += self._status(i, 0, bytes(s.fresh_table()[addr : addr + length]))
             return bytes(out)
         if ins.dxl_id == dp.BROADCAST_ID and ins.inst == dp.WRITE and len(ins.params) >= 1:
             for s in self.servos.values():
@@ -211,12 +238,14 @@ class MX64Bus:
             addr, length = ins.params
             if addr + length > mx64.CONTROL_TABLE_SIZE:
                 return self._status(ins.dxl_id, mx64.ERR_RANGE)
-            return self._status(ins.dxl_id, 0, bytes(s.table[addr : addr + length]))
+            return self._status(ins.dxl_id, 0, bytes(s.fresh_table()[addr : addr + length]))
         if ins.inst == dp.WRITE and len(ins.params) >= 2:
             return self._status(ins.dxl_id, s.write(ins.params[0], ins.params[1:]))
         return self._status(ins.dxl_id, mx64.ERR_INSTRUCTION)
 
     def on_tick(self, now: float) -> bytes:
+        if not self.own_plant:
+            return b''
         if self._last is None:
             self._last = now
         dt = now - self._last
