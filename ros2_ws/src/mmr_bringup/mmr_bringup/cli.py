@@ -392,6 +392,11 @@ def run(args: argparse.Namespace) -> int:
                 print(f'mmr run: {flag} is an option of --twin', file=sys.stderr)
                 return 2
             twin_options += [flag.replace('--twin-', '--'), repr(v)]
+    for spec in getattr(args, 'twin_fault', None) or []:
+        if not twin:
+            print('mmr run: --twin-fault is an option of --twin', file=sys.stderr)
+            return 2
+        twin_options += ['--fault', spec]
     if twin and args.backend != 'hw':
         print(
             'mmr run: --twin stands in for the lab hardware: use it with --backend hw',
@@ -457,6 +462,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import SingleThreadedExecutor
 
     from mmr_bringup.monitor import RunMonitor
+    from mmr_bringup.twin_run import SAFE_STATE_S as TWIN_SAFE_STATE_S
     from mmr_bringup.twin_run import TwinError, TwinProcess
 
     if formation:
@@ -617,9 +623,10 @@ def run(args: argparse.Namespace) -> int:
         failure = f'{exc} (see {out / "logs" / "twin.log"})'
     finally:
         progress.done()
+        ended = time.monotonic()
         codes = graph.stop() if graph is not None else {}
         if twin_proc is not None:
-            twin_summary = twin_proc.stop()
+            twin_summary = twin_proc.stop(not_before=ended + TWIN_SAFE_STATE_S)
         executor.shutdown()
         spinner.join(timeout=5.0)
         signal.signal(signal.SIGINT, previous)
@@ -890,6 +897,12 @@ def main(argv: list[str] | None = None) -> int:
         '--twin-physics-rate',
         type=float,
         help="--twin: the twin's physics rate [Hz] (default 1000)",
+    )
+    p_run.add_argument(
+        '--twin-fault',
+        action='append',
+        help='--twin: a fault T s after the physics starts: radio_silent@T:D, '
+        'servo_overload@T:ROBOT:ID, supply@T:MV, corrupt@T:N (repeatable; docs/hw.md)',
     )
     p_run.add_argument('--report', action='store_true', help='mmr report on the run at the end')
     # Testing options (module docstring), not shown by --help.

@@ -20,6 +20,9 @@ from pathlib import Path
 READY_TIMEOUT = 60.0
 #: And this long to write its figures once asked to stop [s].
 STOP_TIMEOUT = 20.0
+#: The twin runs on at least this long after the run's graph was told to stop [s], so that its
+#: record shows the team's safe state (the arms, the object, the platforms after a fault).
+SAFE_STATE_S = 2.5
 
 
 class TwinError(RuntimeError):
@@ -103,9 +106,14 @@ class TwinProcess:
             return '(no log)'
         return ' | '.join(text[-lines:]) or '(no output)'
 
-    def stop(self) -> dict | None:
-        """SIGINT, wait for its figures (kill after :data:`STOP_TIMEOUT`); ``twin.json`` or
-        None when it wrote none."""
+    def stop(self, not_before: float | None = None) -> dict | None:
+        """SIGINT (not before ``not_before``, a ``time.monotonic()``), wait for its figures
+        (kill after :data:`STOP_TIMEOUT`); ``twin.json`` or None when it wrote none."""
+        while not_before is not None and self.proc.poll() is None:
+            left = not_before - time.monotonic()
+            if left <= 0:
+                break
+            time.sleep(min(left, 0.1))
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
             try:

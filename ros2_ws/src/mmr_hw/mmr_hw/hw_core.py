@@ -35,6 +35,8 @@ Behaviour (docs/hw.md §Safety):
   the safe stop again every :data:`SAFE_STOP_REPEAT_S` (wheels disabled, torque off broadcast:
   no answer awaited), so that a bus that missed it (a pulled cable plugged back) gets it when
   it is back; :meth:`read` returns no fresh state, until the core is rebuilt.
+- **Undervoltage**: a board's telemetry with its undervoltage fault (supply under its limit,
+  10.5 V on the emulated boards) latches a team fault the same way (:class:`BoardUndervoltage`).
 - **Radio loss**: a board without telemetry for its ``radio_timeout`` [s] (0.5 by default;
   from the first :meth:`HardwareCore.read` before the first one) latches a team fault the same way:
   the board stops its motors by its own watchdog, and the latch keeps the link's return from
@@ -102,6 +104,11 @@ TEAM_START_S = 2.0
 
 class ServoShutdown(HwError):
     """A servo reported overload / overheating (the MX-64 alarm shutdown)."""
+
+
+class BoardUndervoltage(HwError):
+    """A base board reported its supply under its undervoltage limit: its motors can no longer
+    give what they are asked (and the board may brown out), so the team stops."""
 
 
 # --- what read() returns ---------------------------------------------------------------------
@@ -342,6 +349,10 @@ class _Robot:
         self.odom.update(self.wheel_pos[0], self.wheel_pos[1])
         self.last_telemetry = t
         self.last_telemetry_time = now
+        if t.faults & pl.FAULT_UNDERVOLTAGE:
+            raise BoardUndervoltage(
+                f'{self.name} base board: undervoltage, supply {t.supply_mv} mV'
+            )
         return OdometrySample(self.base_pose(), self.base_twist())
 
     def read_arm(self) -> bool:

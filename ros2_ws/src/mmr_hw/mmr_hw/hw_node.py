@@ -78,6 +78,7 @@ class HwNode(Node):
         self.estop = EmergencyStop(
             self, lambda why: self.core.team_fault('operator', f'{ESTOP_FAULT}: {why}')
         )
+        self._fault_reported = False  # the latched fault's diagnostics sent at once
         self.create_timer(1.0 / cfg.control_rate, self._control_cycle)
         self.create_timer(1.0 / cfg.diagnostics_rate, self._diagnostics)
         for rc in cfg.robots:
@@ -139,6 +140,12 @@ class HwNode(Node):
         self._beat()
         if self.core.fault:
             self.core.write(time.monotonic())  # no command: the safe stop repeated (hw_core)
+            if not self._fault_reported:
+                # At once, not at the next diagnostics period (up to 1 s): the run's watcher
+                # names this cause before the controllers report its effects (their inputs
+                # gone silent).
+                self._fault_reported = True
+                self._diagnostics()
             return
         for r, sub in zip(self.core.robot_names, self._cmd_subs, strict=True):
             n = sub.get_publisher_count()  # 2 µs

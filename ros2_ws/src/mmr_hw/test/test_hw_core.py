@@ -279,6 +279,21 @@ def test_team_fault_stops_every_robot(two):
     assert core.status(time.monotonic()).fault_robot == 'mmr2'
 
 
+@pytest.mark.system
+def test_a_board_under_its_undervoltage_limit_stops_the_team(two):
+    two.cycles(0.3, TAU)
+    assert not two.core.fault
+    two.board('mmr2').supply_mv = 10400  # the emulated board's limit: 10500 mV
+    states = two.cycles(0.3, TAU)
+    last = states[-1]
+    assert last.fault == 'BoardUndervoltage: mmr2 base board: undervoltage, supply 10400 mV'
+    assert last.robots[0].fault == f'team stop: mmr2: {last.fault}'
+    for name, bus in two.buses.items():
+        assert all(s.table[24] == 0 for s in bus.servos.values()), name
+    for name in ('mmr1', 'mmr2'):
+        assert wait_until(lambda n=name: two.board(n).commands[-1].enable is False)
+
+
 def _command_mmr1_only(core, until: float) -> tuple[float, float] | None:
     """Bus cycles at RATE with only mmr1 commanded, until ``until`` (monotonic) or a latched
     fault; returns the time of the write that latched it and of the write before (None: no

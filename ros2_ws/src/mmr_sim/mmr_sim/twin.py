@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from mmr_hw import mx64
 from mmr_hw.emulators.base_board import COUNTS_PER_MOTOR_REV, BaseRadio
 from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import Pty
@@ -65,6 +66,46 @@ NICE = -10
 RECORD_PERIOD = 0.01
 
 
+@dataclass(frozen=True)
+class Fault:
+    """A fault the twin injects ``at`` [s] after the release (``mmr twin --fault``).
+
+    Kinds (``spec`` forms):
+
+    - ``radio_silent@T:D``: the host radio out of range for ``D`` s (nothing crosses the air);
+    - ``servo_overload@T:ROBOT:ID``: that MX-64T's overload alarm (its torque off, latched);
+    - ``supply@T:MV``: every board's supply at ``MV`` mV (under 10500: undervoltage);
+    - ``corrupt@T:N``: the next ``N`` board frames with a bad XBee checksum.
+    """
+
+    kind: str
+    at: float
+    args: tuple[str, ...] = ()
+
+    KINDS = {'radio_silent': 1, 'servo_overload': 2, 'supply': 1, 'corrupt': 1}
+
+    @classmethod
+    def parse(cls, spec: str) -> Fault:
+        kind, sep, rest = spec.partition('@')
+        parts = rest.split(':')
+        if not sep or kind not in cls.KINDS or len(parts) != 1 + cls.KINDS[kind]:
+            forms = ', '.join(f'{k}@T' + ':X' * n for k, n in cls.KINDS.items())
+            raise ValueError(f'--fault {spec!r}: expected one of {forms}')
+        try:
+            at = float(parts[0])
+            if kind in ('radio_silent',):
+                float(parts[1])
+            elif kind in ('supply', 'corrupt'):
+                int(parts[1])
+            else:
+                int(parts[2])
+        except ValueError:
+            raise ValueError(f'--fault {spec!r}: a number is not a number') from None
+        if not at >= 0.0:
+            raise ValueError(f'--fault {spec!r}: the time after the release must be >= 0 s')
+        return cls(kind, at, tuple(parts[1:]))
+
+
 @dataclass
 class TwinRecord:
     """What the twin saw, every :data:`RECORD_PERIOD` of wall time once released."""
@@ -74,6 +115,15 @@ class TwinRecord:
     object_orientation: list[list[float]] = field(default_factory=list)  #: quaternion xyzw
     grasp_error: list[float] = field(default_factory=list)  #: [m]
     lag: list[float] = field(default_factory=list)  #: behind the wall clock [s]
+    #: per robot: the platform's speed |v| [m/s] and the largest arm joint rate [rad/s]
+    platform_speed: list[list[float]] = field(default_factory=list)
+    arm_rate: list[list[float]] = field(default_factory=list)
+    faults: list[tuple[float, str]] = field(default_factory=list)  #: (wall, what) injected
+    #: per robot and wheel (right, left): the board's speed setpoint [rad/s], its duty [-] and
+    #: the wheel's rate [rad/s]
+    wheels: list[list[list[float]]] = field(default_factory=list)
+    #: per robot: how many of its servos have their torque on (Torque Enable, no alarm) [-]
+    torque_on: list[list[int]] = field(default_factory=list)
 
 
 class Twin:
@@ -141,6 +191,8 @@ class Twin:
         self.released_at: float | None = None  # wall time the physics started [s]
         self.physics_steps = 0
         self._stale = [True] * len(names)
+        #: Wall time each robot's arm was first commanded (torque mode, a torque) [s].
+        self.commanded_at: list[float | None] = [None] * len(names)
         self._arm_cache: list[tuple[int, np.ndarray] | None] = [None] * len(names)
         for k, bus in enumerate(self.buses):
             bus.before_serve = lambda k=k: self._sense_servos(k)
@@ -202,13 +254,18 @@ class Twin:
 
     def _commanded(self) -> bool:
         """Every robot's arm in torque mode with some non-zero Goal Torque (the release)."""
-        for bus in self.buses:
+        done = True
+        for k, bus in enumerate(self.buses):
+            if self.commanded_at[k] is not None:
+                continue
             tables = [s.table for s in bus.servos.values()]
-            if not all(t[70] and t[24] for t in tables):
-                return False
-            if not any((t[71] | t[72] << 8) & 0x3FF for t in tables):
-                return False
-        return True
+            if all(t[70] and t[24] for t in tables) and any(
+                (t[71] | t[72] << 8) & 0x3FF for t in tables
+            ):
+                self.commanded_at[k] = time.time()
+            else:
+                done = False
+        return done
 
     def step(self, now: float, held_dt: float | None = None) -> bytes:
         """One physics step at wall time ``now`` [s]; the boards' radio frames it produced.
@@ -234,8 +291,19 @@ class Twin:
 class TwinRunner:
     """The twin's devices on pseudo-terminals, stepped in wall-clock time."""
 
-    def __init__(self, twin: Twin, link_dir: Path | None = None) -> None:
+    def __init__(
+        self, twin: Twin, link_dir: Path | None = None, faults: tuple[Fault, ...] = ()
+    ) -> None:
         self.twin = twin
+        names = twin.world.robot_names
+        for f in faults:
+            if f.kind == 'servo_overload' and (
+                f.args[0] not in names
+                or int(f.args[1]) not in twin.buses[names.index(f.args[0])].servos
+            ):
+                raise ValueError(f'fault {f.kind}: no servo {f.args[1]} on a robot {f.args[0]!r}')
+        self._faults = sorted(faults, key=lambda f: f.at)
+        self._restore: list[tuple[float, Fault]] = []
         names = twin.world.robot_names
         self.radio_pty = Pty(str(link_dir / 'base') if link_dir else None)
         self.dxl_ptys = [Pty(str(link_dir / f'dxl_{n}') if link_dir else None) for n in names]
@@ -298,6 +366,8 @@ class TwinRunner:
                 steps += 1
             t_c = time.monotonic()
             cost['physics'] += t_c - t_b
+            if tw.released_at is not None and (self._faults or self._restore):
+                self._inject(time.time() - tw.released_at)
             out += tw.radio.injected() + tw.radio.arrived(t_c)
             if out:
                 self.radio_pty.write(bytes(out))
@@ -311,9 +381,60 @@ class TwinRunner:
                     self._record(lag)
                     cost['record'] += time.monotonic() - t_d
 
+    def _inject(self, t: float) -> None:
+        """Apply the faults due at ``t`` [s] after the release, and end those that last."""
+        tw, names = self.twin, self.twin.world.robot_names
+        while self._faults and self._faults[0].at <= t:
+            f = self._faults.pop(0)
+            if f.kind == 'radio_silent':
+                tw.radio.out_of_range(True)
+                self._restore.append((f.at + float(f.args[0]), f))
+                what = f'radio silent for {f.args[0]} s'
+            elif f.kind == 'servo_overload':
+                tw.buses[names.index(f.args[0])].set_error(int(f.args[1]), mx64.ERR_OVERLOAD)
+                what = f'{f.args[0]} servo {f.args[1]} overload (its torque off)'
+            elif f.kind == 'supply':
+                tw.radio.set_supply(int(f.args[0]))
+                what = f'board supply {f.args[0]} mV'
+            else:
+                tw.radio.corrupt_next(int(f.args[0]))
+                what = f'{f.args[0]} corrupted board frames'
+            self.record.faults.append((time.time(), what))
+            print(f'mmr twin: fault at {t:.3f} s after the release: {what}', flush=True)
+        for end, f in list(self._restore):
+            if end <= t:
+                self._restore.remove((end, f))
+                tw.radio.out_of_range(False)
+                self.record.faults.append((time.time(), 'radio back'))
+                print(f'mmr twin: radio back at {t:.3f} s after the release', flush=True)
+
     def _record(self, lag: float) -> None:
         r = self.record
         r.wall.append(time.time())
+        speeds, rates = [], []
+        for k, rob in enumerate(self.twin.world.robots):
+            v = self.twin.world.client.getBaseVelocity(rob.body)[0]
+            speeds.append(float(math.hypot(v[0], v[1])))
+            rates.append(float(np.max(np.abs(self.twin._qd[k][2:]))))
+        r.platform_speed.append(speeds)
+        r.arm_rate.append(rates)
+        r.torque_on.append(
+            [
+                sum(
+                    1
+                    for sv in bus.servos.values()
+                    if sv.table[24] and not sv.error & mx64.SHUTDOWN_ERRORS
+                )
+                for bus in self.twin.buses
+            ]
+        )
+        r.wheels.append(
+            [
+                [w.speed_sp, w.duty, self.twin._qd[k][n]]
+                for k, b in enumerate(self.twin.boards)
+                for n, w in enumerate((b.right, b.left))
+            ]
+        )
         got = self.twin.world.object_and_grasp_error()
         if got is not None:
             op, oq, gerr = got
@@ -330,6 +451,7 @@ class TwinRunner:
             'physics_steps': tw.physics_steps,
             'physics_dt': tw.world.config.physics_dt,
             'released_at': tw.released_at,
+            'commanded_at': list(tw.commanded_at),
             'lag_limit_s': LAG_LIMIT,
             'lag_max_s': self.lag_max,
             'lag_p99_s': _pct(rec.lag, 99),
@@ -426,6 +548,13 @@ def main(argv=None) -> int:
     ap.add_argument('--radio-loss', type=float, default=0.0, help='[-] frame loss (default 0)')
     ap.add_argument('--radio-throughput', type=float, default=35_000.0, help='[bit/s]')
     ap.add_argument('--seed', type=int, default=0, help='of the radio loss draws')
+    ap.add_argument(
+        '--fault',
+        action='append',
+        default=[],
+        help='inject a fault, T s after the release: radio_silent@T:D, '
+        'servo_overload@T:ROBOT:ID, supply@T:MV, corrupt@T:N (repeatable)',
+    )
     args = ap.parse_args(argv)
     try:
         d = yaml.safe_load(Path(args.world).read_text(encoding='utf-8'))
@@ -433,6 +562,7 @@ def main(argv=None) -> int:
         world = WorldConfig.from_world_file(d, 1.0 / args.physics_rate, 1.0 / args.physics_rate)
         lab, hw = load_hw(Path(args.lab_config or lab_config_file()), world, args.control_period)
         link = RadioLink(args.radio_throughput, args.radio_latency, args.radio_loss, args.seed)
+        faults = tuple(Fault.parse(f) for f in args.fault)
         twin = Twin(world, hw, link)
     except (OSError, ValueError, yaml.YAMLError) as exc:
         print(f'mmr twin: {exc}', file=sys.stderr)
@@ -441,7 +571,12 @@ def main(argv=None) -> int:
     stopping = []
     signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
-    runner = TwinRunner(twin, Path(args.links) if args.links else None)
+    try:
+        runner = TwinRunner(twin, Path(args.links) if args.links else None, faults)
+    except ValueError as exc:
+        twin.close()
+        print(f'mmr twin: {exc}', file=sys.stderr)
+        return 2
     code = 0
     try:
         out = Path(args.hw_config_out)

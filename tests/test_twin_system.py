@@ -1,0 +1,122 @@
+# Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
+"""``mmr run ... --backend hw --twin``: the unchanged graph against the lab twin (mmr_sim.twin),
+a PyBullet world of the two Mob_ETS robots and the object behind the real wire protocols, with a
+fault injected by the twin: what the hw node reads back is the physics, and each fault ends in
+the team's safe state, in the twin's physics, within its stated time, with the run failing and
+saying why (docs/hw.md "Twin").
+
+The scenario is ch4_exp at the lab's printed 15 ms sampling (this machine holds real time at
+15 ms, not at 5 ms: docs/sim.md), the twin's physics at 500 Hz (what it can step in real time
+here beside the graph), and the faults come 0.1 s after the physics starts, before the tracking
+(which does not hold through the hw path yet, docs/hw.md) has drifted.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from graph_run import mmr_run, timeout_mark
+
+pytestmark = [pytest.mark.system, timeout_mark(runs=3)]
+
+SCENARIO = Path('ros2_ws/src/mmr_bringup/scenarios/ch4_exp.yaml')
+FAULT_AT = 0.1  # [s] after the release of the twin's physics
+RADIO_TIMEOUT = 0.5  # [s] hw_config default: no telemetry this long -> team stop
+BOARD_WATCHDOG = 0.25  # [s] hw_config default, sent to the boards by Config
+
+
+def _scenario(tmp_path: Path) -> Path:
+    path = tmp_path / 'ch4_exp_15ms.yaml'
+    path.write_text(SCENARIO.read_text() + '\ncontrol_period: 0.015\n')
+    return path
+
+
+def _bag_first_object_state(bag: Path):
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/object/state']
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            p = m.pose.position
+            return np.array([p.x, p.y, p.z])
+    raise AssertionError('no /object/state in the bag')
+
+
+def _first(record: dict, key: str, pred, after: float) -> float | None:
+    """The first wall time after ``after`` at which ``pred(record[key][k])`` holds."""
+    for w, v in zip(record['wall'], record[key], strict=True):
+        if w >= after and pred(v):
+            return w
+    return None
+
+
+@pytest.mark.parametrize(
+    ('fault', 'says'),
+    [
+        (f'radio_silent@{FAULT_AT}:2.0', 'radio silent'),
+        (f'servo_overload@{FAULT_AT}:mmr2:2', 'overload'),
+        (f'supply@{FAULT_AT}:10000', 'undervoltage'),
+    ],
+    ids=['radio_silent_2s', 'servo_overload', 'supply_sag'],
+)
+def test_a_twin_fault_ends_in_the_teams_safe_state(tmp_path, ros_env, fault, says):
+    out = tmp_path / 'run'
+    run = mmr_run(
+        ['run', str(_scenario(tmp_path)), '--backend', 'hw', '--twin']
+        + ['--twin-physics-rate', '500', '--twin-fault', fault]
+        + ['--duration', '6', '--out', str(out)],
+        ros_env,
+    )
+    logs = '\n'.join(f'--- {p.name}\n{p.read_text()[-2500:]}' for p in (out / 'logs').glob('*'))
+    assert run.returncode == 1, f'{run.stdout}\n{run.stderr}\n{logs}'
+    assert says in run.stderr, run.stderr
+    summary = json.loads((out / 'twin.json').read_text())
+    record = json.loads((out / 'twin_record.json').read_text())
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['twin']['physics_steps'] == summary['physics_steps'] > 0
+    # The twin stood for the lab: it kept the wall clock within its limit.
+    assert summary['real_time_held'], summary
+    # What the hw node made of the wire (encoders, odometry, servo tables, robot 1's forward
+    # kinematics) is the twin's physics: the object where the twin has it, to the 4096-tick
+    # quantisation of the servos (1.5 mrad on about 0.5 m of arm).
+    truth = np.array(record['object_position'][0])
+    estimate = _bag_first_object_state(out / 'bag')
+    assert np.linalg.norm(estimate - truth) < 2e-3, (estimate, truth)
+    (fault_wall, what), *_ = record['faults']
+    assert fault_wall - summary['released_at'] == pytest.approx(FAULT_AT, abs=0.05), what
+    # The safe state, in the physics: every servo of the team torque-off, every board's bridge
+    # off (duty 0), within the stated time of the fault.
+    torque_off = _first(record, 'torque_on', lambda v: sum(v) == 0, fault_wall)
+    bridges_off = _first(record, 'wheels', lambda v: all(w[1] == 0.0 for w in v), fault_wall)
+    assert torque_off is not None and bridges_off is not None, record['torque_on'][-5:]
+    if fault.startswith('radio_silent'):
+        # The boards stop on their own watchdog (nothing reaches them); the hw node latches the
+        # team stop once no telemetry came for radio_timeout, and turns the servos off over
+        # their buses (not over the radio).
+        assert bridges_off - fault_wall < BOARD_WATCHDOG + 0.1, bridges_off - fault_wall
+        assert torque_off - fault_wall < RADIO_TIMEOUT + 0.3, torque_off - fault_wall
+    elif fault.startswith('supply'):
+        # The boards flag undervoltage in their next telemetry (50 ms); the hw node reports it
+        # as an error, and the run's watcher stops the graph: the hw node's safe stop.
+        assert torque_off - fault_wall < 1.5, torque_off - fault_wall
+        assert bridges_off - fault_wall < 1.5, bridges_off - fault_wall
+    else:
+        # The hw node reads the alarm in the next bus cycle and stops the whole team: the other
+        # servos off at once, the wheels by a disabled command (one base period, 50 ms) or, at
+        # the latest, the boards' watchdog.
+        assert torque_off - fault_wall < 0.2, torque_off - fault_wall
+        assert bridges_off - fault_wall < BOARD_WATCHDOG + 0.1, bridges_off - fault_wall
+    # Nothing keeps pushing. With the servos off the arms go limp and the object drops (onto
+    # the arms and platforms: measured 0.42 -> 0.2 m), shoving the platforms, whose wheels only
+    # brake on their motors' back-EMF with the bridges off: they come to rest within 1.5 s
+    # (0.25 m/s peak, 0.02 m/s after 1.5 s, measured).
+    speeds = [
+        max(v)
+        for w, v in zip(record['wall'], record['platform_speed'], strict=True)
+        if w > max(torque_off, bridges_off) + 1.5
+    ]
+    assert speeds and max(speeds) < 0.05, speeds[:10]
+    assert math.isfinite(summary['grasp_error_max_m'])
