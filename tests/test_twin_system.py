@@ -5,10 +5,9 @@ fault injected by the twin: what the hw node reads back is the physics, and each
 the team's safe state, in the twin's physics, within its stated time, with the run failing and
 saying why (docs/hw.md "Twin").
 
-The scenario is ch4_exp at the lab's printed 15 ms sampling (this machine holds real time at
-15 ms, not at 5 ms: docs/sim.md), the twin's physics at 500 Hz (what it can step in real time
-here beside the graph), and the faults come 0.1 s after the physics starts, before the tracking
-(which does not hold through the hw path yet, docs/hw.md) has drifted.
+The scenario is ch4_exp_lab, ch4_exp at the lab's printed 15 ms sampling (this machine holds
+real time at 15 ms, not at 5 ms: docs/sim.md), the twin's physics at its default 500 Hz, and
+the faults come 0.1 s after the physics starts.
 """
 
 import json
@@ -21,16 +20,10 @@ from graph_run import mmr_run, timeout_mark
 
 pytestmark = [pytest.mark.system, timeout_mark(runs=3)]
 
-SCENARIO = Path('ros2_ws/src/mmr_bringup/scenarios/ch4_exp.yaml')
+SCENARIO = 'ros2_ws/src/mmr_bringup/scenarios/ch4_exp_lab.yaml'
 FAULT_AT = 0.1  # [s] after the release of the twin's physics
 RADIO_TIMEOUT = 0.5  # [s] hw_config default: no telemetry this long -> team stop
 BOARD_WATCHDOG = 0.25  # [s] hw_config default, sent to the boards by Config
-
-
-def _scenario(tmp_path: Path) -> Path:
-    path = tmp_path / 'ch4_exp_15ms.yaml'
-    path.write_text(SCENARIO.read_text() + '\ncontrol_period: 0.015\n')
-    return path
 
 
 def _bag_first_object_state(bag: Path):
@@ -65,8 +58,7 @@ def _first(record: dict, key: str, pred, after: float) -> float | None:
 def test_a_twin_fault_ends_in_the_teams_safe_state(tmp_path, ros_env, fault, says):
     out = tmp_path / 'run'
     run = mmr_run(
-        ['run', str(_scenario(tmp_path)), '--backend', 'hw', '--twin']
-        + ['--twin-physics-rate', '500', '--twin-fault', fault]
+        ['run', SCENARIO, '--backend', 'hw', '--twin', '--twin-fault', fault]
         + ['--duration', '6', '--out', str(out)],
         ros_env,
     )

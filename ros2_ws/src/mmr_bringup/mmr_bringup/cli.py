@@ -463,7 +463,9 @@ def run(args: argparse.Namespace) -> int:
 
     from mmr_bringup.monitor import RunMonitor
     from mmr_bringup.twin_run import SAFE_STATE_S as TWIN_SAFE_STATE_S
-    from mmr_bringup.twin_run import TwinError, TwinProcess
+    from mmr_bringup.twin_run import TwinError, TwinProcess, twin_failure
+    from mmr_bringup.twin_run import summary_lines as twin_summary_lines
+    from mmr_bringup.twin_run import truth_errors as twin_truth_errors
 
     if formation:
         what = (
@@ -627,6 +629,8 @@ def run(args: argparse.Namespace) -> int:
         codes = graph.stop() if graph is not None else {}
         if twin_proc is not None:
             twin_summary = twin_proc.stop(not_before=ended + TWIN_SAFE_STATE_S)
+            if failure is None:
+                failure = twin_failure(twin_summary, twin_proc)
         executor.shutdown()
         spinner.join(timeout=5.0)
         signal.signal(signal.SIGINT, previous)
@@ -676,6 +680,12 @@ def run(args: argparse.Namespace) -> int:
                     'exit_codes': codes,
                     **({'twin': twin_summary} if twin else {}),
                 }
+            if twin and twin_summary is not None:
+                try:
+                    twin_summary['truth'] = twin_truth_errors(bag, out / 'twin_record.json')
+                except Exception as exc:  # the run's metrics still come (the bag may be cut)
+                    twin_summary['truth'] = None
+                    print(f'mmr run: the twin truth errors: {exc}', file=sys.stderr)
             metrics = write_metrics(out, bag, info, failure)
             if metrics.get('failure') and not failure:
                 print(f'mmr run: {metrics["failure"]}', file=sys.stderr)
@@ -684,6 +694,8 @@ def run(args: argparse.Namespace) -> int:
                 print(f'\n{scenario.name} / formation:\n{formation_summary(metrics)}')
             else:
                 print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
+                if twin:
+                    print(twin_summary_lines(twin_summary))
             outputs = 'metrics.json, scenario.yaml, logs/' + ('' if scratch else ', bag/')
             print(f'\n  outputs: {out}/ ({outputs})')
     finally:
@@ -896,7 +908,7 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument(
         '--twin-physics-rate',
         type=float,
-        help="--twin: the twin's physics rate [Hz] (default 1000)",
+        help="--twin: the twin's physics rate [Hz] (default 500)",
     )
     p_run.add_argument(
         '--twin-fault',

@@ -125,3 +125,102 @@ class TwinProcess:
             return json.loads(self.summary_file.read_text(encoding='utf-8'))
         except (OSError, ValueError):
             return None
+
+
+def twin_failure(summary: dict | None, proc: TwinProcess) -> str | None:
+    """Why a run over the twin is not a run of the lab, or None: the twin wrote no figures,
+    ended with an error, or fell behind the wall clock by more than its limit (its physics then
+    ran slower than the hw node's clock: the motion it gave is not the robots')."""
+    if summary is None:
+        return f'the twin wrote no figures ({proc.summary_file}): {proc.tail()}'
+    if summary.get('exit') != 'ok':
+        return f'the twin ended with an error: {proc.tail()}'
+    if not summary.get('real_time_held'):
+        return (
+            f'the twin fell behind the wall clock by {summary["lag_max_s"] * 1000:.0f} ms '
+            f'(limit {summary["lag_limit_s"] * 1000:g} ms, {summary["late_steps"]} late physics '
+            'steps): its physics was not the lab\'s; a lower --twin-physics-rate, or a '
+            'machine with more cores'
+        )
+    return None
+
+
+def summary_lines(summary: dict | None) -> str:
+    """The twin's figures for the end of ``mmr run``."""
+    if summary is None:
+        return '  twin: no figures'
+    out = [
+        f'  twin physics            {1.0 / summary["physics_dt"]:g} Hz, '
+        f'{summary["physics_steps"]} steps, lag max {summary["lag_max_s"] * 1000:.1f} ms '
+        f'(limit {summary["lag_limit_s"] * 1000:g})',
+        f'  twin grasp error max    {summary["grasp_error_max_m"] * 1000:.3f} mm',
+    ]
+    truth = summary.get('truth')
+    if truth:
+        out.append(
+            f'  twin truth position     RMS {truth["position_rms_m"] * 1000:.2f} mm, max '
+            f'{truth["position_max_m"] * 1000:.2f} mm; orientation RMS '
+            f'{truth["orientation_rms_rad"]:.4f} rad; estimate gap max '
+            f'{truth.get("estimate_gap_max_m", float("nan")) * 1000:.2f} mm'
+        )
+    radio = summary.get('radio')
+    if radio:
+        out.append(
+            f'  twin radio              {radio["utilisation"] * 100:.1f} % of '
+            f'{radio["throughput_bps"] / 1000:g} kb/s, {radio["frames"]} frames, '
+            f'{radio["lost"]} lost, delay p50/p99 {radio["delay_p50_s"] * 1000:.1f}/'
+            f'{radio["delay_p99_s"] * 1000:.1f} ms'
+        )
+    return '\n'.join(out)
+
+
+def truth_errors(bag: Path, record_file: Path) -> dict | None:
+    """The object's errors in the twin's physics (its truth, not the hw node's estimate):
+    position RMS and max [m] and orientation RMS [rad] against ``/object/reference`` at the
+    reference's stamps (wall time on the hardware, as the twin's record), over the samples where
+    the twin was recording; and the largest gap between the hw node's ``/object/state`` (robot
+    1's forward kinematics on its odometry) and that truth [m]. None without data."""
+    import numpy as np
+    from rosbags.highlevel import AnyReader
+
+    try:
+        rec = json.loads(Path(record_file).read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return None
+    wall = np.asarray(rec.get('wall') or [])
+    pos = np.asarray(rec.get('object_position') or [])
+    quat = np.asarray(rec.get('object_orientation') or [])
+    if len(wall) < 2 or len(pos) != len(wall):
+        return None
+    series: dict[str, list] = {'/object/reference': [], '/object/state': []}
+    with AnyReader([Path(bag)]) as reader:
+        conns = [c for c in reader.connections if c.topic in series]
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            p, q = m.pose.position, m.pose.orientation
+            t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+            series[conn.topic].append((t, p.x, p.y, p.z, q.x, q.y, q.z, q.w))
+    ref = np.array(series['/object/reference'])
+    if not len(ref):
+        return None
+    ref = ref[(ref[:, 0] >= wall[0]) & (ref[:, 0] <= wall[-1])]
+    if not len(ref):
+        return None
+    k = np.clip(np.searchsorted(wall, ref[:, 0]), 1, len(wall) - 1)
+    near = np.where(ref[:, 0] - wall[k - 1] < wall[k] - ref[:, 0], k - 1, k)
+    e = np.linalg.norm(pos[near] - ref[:, 1:4], axis=1)
+    dots = np.abs(np.sum(quat[near] * ref[:, 4:8], axis=1)).clip(0.0, 1.0)
+    ang = 2.0 * np.arccos(dots)
+    out = {
+        'position_rms_m': float(np.sqrt(np.mean(e**2))),
+        'position_max_m': float(np.max(e)),
+        'orientation_rms_rad': float(np.sqrt(np.mean(ang**2))),
+        'samples': len(ref),
+    }
+    est = np.array(series['/object/state'])
+    if len(est):
+        est = est[(est[:, 0] >= wall[0]) & (est[:, 0] <= wall[-1])]
+        k = np.clip(np.searchsorted(wall, est[:, 0]), 1, len(wall) - 1)
+        near = np.where(est[:, 0] - wall[k - 1] < wall[k] - est[:, 0], k - 1, k)
+        out['estimate_gap_max_m'] = float(np.max(np.linalg.norm(pos[near] - est[:, 1:4], axis=1)))
+    return out

@@ -48,6 +48,21 @@ vdc:
     rho_a: 0.8
     K_f: 0.0         # the (4.16) loop oscillates at K_f = 0.001 (ch5_exp, with and without the
     lambda_f: 20.0   # motors); with the motors the internal-force error is 2.8 N RMS there
+  # The lab's printed 15 ms sampling (ch4_exp_lab; the lab twin, docs/hw.md "Twin"): mob_ets_sim
+  # with the adaptation rates rho / 10. CHOSEN (2026-12-24, measured): at 15 ms mob_ets_sim
+  # diverges on ch4_exp at 2.9 s, its wheels first (1.2 s), and so do K_B, K_a, K_o / 2, K_a / 3,
+  # K_B / 2.5, K_o / 5, K_lambda / 2 (2.5-3.0 s): the adaptation is the loop that the sampling
+  # breaks. With rho / 10: 0.18 mm RMS, 0.43 mm max over the 32 s in the sim.
+  mob_ets_lab:
+    K_B: 0.25
+    K_a: 0.15
+    K_o: 0.5
+    K_lambda: 2.5    # / 2: through the hw path (the lab twin) K_lambda = 5 diverged at 6.6-13 s
+    rho_o: 0.07
+    rho_B: 0.08
+    rho_a: 0.08
+    K_f: 0.0
+    lambda_f: 20.0
 
 computed_torque:
   # The baseline of Ch. 4.6 / 6.4: the thesis prints no gains for it. CHOSEN so that its

@@ -302,7 +302,13 @@ class ControllerNode(Node):
             if fault is not None:
                 raise NodeFault(f'{self.robot}: step {k}: {fault}; no command sent')
             self._last_tau = np.asarray(tau, dtype=float).copy()
-        self._pub_cmd.publish(effort_command(k, ns, tau, self._cmd_msg))
+        # The required joint rates (4.18) of the laws that have them (VDC, Lyapunov VDC,
+        # sliding mode): what a speed-controlled joint tracks (the lab's wheels, docs/hw.md);
+        # on a held period the last ones, like the torques.
+        qd_r = getattr(self.law, 'qd_r', None)
+        if qd_r is not None and not np.all(np.isfinite(qd_r)):
+            raise NodeFault(f'{self.robot}: step {k}: non-finite required rates; no command sent')
+        self._pub_cmd.publish(effort_command(k, ns, tau, self._cmd_msg, qd_r))
         compute = time.perf_counter() - t0
         if compute > self.period:
             self.deadline_misses += 1
@@ -373,9 +379,14 @@ def observer_sample(
 
 
 def effort_command(
-    k: int, ns: int, tau: np.ndarray, out: JointEffortCommand | None = None
+    k: int,
+    ns: int,
+    tau: np.ndarray,
+    out: JointEffortCommand | None = None,
+    qd_r: np.ndarray | None = None,
 ) -> JointEffortCommand:
-    """``effort_command`` of period k (stamp ``ns``): the torques in ACTUATED_JOINTS order.
+    """``effort_command`` of period k (stamp ``ns``): the torques in ACTUATED_JOINTS order, and
+    the law's required joint rates ``qd_r`` [rad/s] (None: the law has none).
 
     ``out``: a message to fill instead of a new one (``publish`` serialises at once, so the node
     fills the same one every period; building one costs more than the VDC evaluation).
@@ -385,6 +396,7 @@ def effort_command(
     cmd.step = k
     cmd.name = list(_JOINT_NAMES)
     cmd.effort = float64_sequence(tau)
+    cmd.velocity = float64_sequence(qd_r if qd_r is not None else ())
     return cmd
 
 

@@ -91,6 +91,13 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
     ('encoder_counts_per_rev', 'int', 400, 'encoder counts per motor revolution (E4P-100)'),
     ('gear_ratio', 'float', 30.0, 'motor revolutions per wheel revolution [-]'),
     ('wheel_directions', 'list[int]', [1, 1], 'right, left: +1 when + counts = wheel forward'),
+    (
+        'wheel_command',
+        'str',
+        'velocity',
+        "velocity: the law's required wheel rates to the boards; admittance: the torque "
+        'through the virtual wheel (docs/hw.md "Wheels")',
+    ),
     ('wheel_torque_limit', 'float', 2.0, 'wheel |torque| command clamp [N.m]'),
     ('wheel_virtual_inertia', 'float', 0.05, 'admittance inertia J_v, torque -> speed [kg.m^2]'),
     ('wheel_virtual_damping', 'float', 0.0, 'admittance damping b_v [N.m.s/rad]'),
@@ -394,6 +401,11 @@ def _validate_robot(p: dict, label, sources: dict, control_rate: float) -> None:
     for name in ('servo_directions', 'joint_offsets', 'arm_torque_limits'):
         need(len(p[name]) == m, name, f'need one entry per servo id ({m})')
     need(len(set(p['servo_ids'])) == m, 'servo_ids', 'ids must be distinct')
+    need(
+        p['wheel_command'] in ('velocity', 'admittance'),
+        'wheel_command',
+        "must be 'velocity' or 'admittance'",
+    )
     need(all(0 <= i <= 252 for i in p['servo_ids']), 'servo_ids', 'ids are 0..252')
     need(all(abs(d) == 1 for d in p['servo_directions']), 'servo_directions', 'each +1 or -1')
     need(bool(p['dynamixel_port']), 'dynamixel_port', 'set the Dynamixel bus port')

@@ -45,9 +45,12 @@ Behaviour (docs/hw.md §Safety):
   ``team_stop_timeout`` [s] (0.5 by default, longer than the watchdog) latches a team fault the
   same way: a frozen or dead controller must not leave its partners pushing the object alone.
   A robot not commanded yet has :data:`TEAM_START_S` from the team's first command.
-- **Wheels**: the commanded wheel torque, clamped to ``wheel_torque_limit``, goes through the
-  virtual wheel (:class:`~mmr_hw.wheel_core.TorqueToSpeed`) at ``base_rate`` and is sent as the
-  speed setpoint of the board's PI loop; the reported wheel effort is that clamped torque.
+- **Wheels**: the boards run a PI loop on the wheel speed, so they get speed setpoints at
+  ``base_rate``: with ``wheel_command: velocity`` (the default) the law's required wheel rates
+  q̇_r of the command (clamped to ``wheel_max_speed``); for a law that sends none, or with
+  ``wheel_command: admittance``, the commanded wheel torque clamped to ``wheel_torque_limit``
+  through the virtual wheel (:class:`~mmr_hw.wheel_core.TorqueToSpeed`). The reported wheel
+  effort is the clamped torque either way.
 - **Odometry**: every telemetry of a board gives the wheel angles (encoder counts) and the
   filtered wheel speeds; :class:`~mmr_hw.wheel_core.DiffDriveOdometry` integrates the pose from
   ``initial_pose``.
@@ -226,6 +229,8 @@ class _Robot:
         self.joints = tuple(p['joint_names'])
         self.m = m = len(self.joints) - 2
         self.torque = np.zeros(m + 2)  # last accepted command [N.m]
+        self.wheel_rate: np.ndarray | None = None  # its required wheel rates [rad/s], if sent
+        self.warned_no_rates = False
         self.cmd_time: float | None = None  # ``now`` of the last accepted command [s]
         self.rejected = 0
         self.watchdog_trips = 0
@@ -279,19 +284,52 @@ class _Robot:
         self.next_heartbeat = now + 1.0 / p['heartbeat_rate']
 
     # -- command -----------------------------------------------------------------------------
-    def set_command(self, names: Sequence[str], efforts: Sequence[float], now: float) -> bool:
+    def set_command(
+        self,
+        names: Sequence[str],
+        efforts: Sequence[float],
+        now: float,
+        velocities: Sequence[float] = (),
+    ) -> bool:
         if (
             len(names) != len(efforts)
             or set(names) != set(self.joints)
             or len(names) != len(self.joints)
             or not all(math.isfinite(e) for e in efforts)
+            or len(velocities) not in (0, len(names))
+            or not all(math.isfinite(v) for v in velocities)
         ):
             self.rejected += 1
             return False
         by_name = dict(zip(names, efforts, strict=True))
         self.torque = np.array([float(by_name[j]) for j in self.joints])
+        if len(velocities):
+            rate = dict(zip(names, velocities, strict=True))
+            self.wheel_rate = np.array([float(rate[j]) for j in self.joints[:2]])
+        else:
+            self.wheel_rate = None
         self.cmd_time = now
         return True
+
+    def wheel_setpoint(self) -> np.ndarray:
+        """The wheels' speed setpoints [rad/s] of the fresh command (``wheel_command``
+        docs/hw.md "Wheels"): the law's required wheel rates when it sent them and the node
+        tracks them, else the clamped torque through the virtual wheel (admittance)."""
+        p = self.p
+        if p['wheel_command'] == 'velocity' and self.wheel_rate is not None:
+            self.admittance.reset()
+            lim = p['wheel_max_speed']
+            return np.clip(self.wheel_rate, -lim, lim)
+        if p['wheel_command'] == 'velocity' and not self.warned_no_rates:
+            self.warned_no_rates = True
+            self.log(
+                'warn',
+                f'{self.name}: wheel_command velocity, but the commands carry no required '
+                'rates (the law computes none): the wheels go through the admittance',
+            )
+        lim = p['wheel_torque_limit']
+        tau = np.clip(self.torque[:2], -lim, lim)
+        return self.admittance.update(tau, 1.0 / p['base_rate'])
 
     def fresh(self, now: float) -> bool:
         return self.cmd_time is not None and now - self.cmd_time <= self.p['watchdog_timeout']
@@ -315,9 +353,7 @@ class _Robot:
         if now >= self.next_base:
             self.next_base = _next(self.next_base, 1.0 / p['base_rate'], now)
             if self.fresh(now):
-                lim = p['wheel_torque_limit']
-                tau = np.clip(self.torque[:2], -lim, lim)
-                self.base_setpoint = self.admittance.update(tau, 1.0 / p['base_rate'])
+                self.base_setpoint = self.wheel_setpoint()
                 self.base.send_wheels(*(self.base_setpoint * self.wheel_dir), enable=True)
             else:
                 self.admittance.reset()
@@ -585,15 +621,22 @@ class HardwareCore:
 
     # -- commands ----------------------------------------------------------------------------
     def set_command(
-        self, i: int, names: Sequence[str], efforts: Sequence[float], now: float
+        self,
+        i: int,
+        names: Sequence[str],
+        efforts: Sequence[float],
+        now: float,
+        velocities: Sequence[float] = (),
     ) -> bool:
-        """Robot ``i``'s effort command [N.m] by joint name, received at ``now`` [s].
+        """Robot ``i``'s effort command [N.m] by joint name, received at ``now`` [s], with the
+        law's required joint rates [rad/s] (same order; empty: none).
 
-        Accepted (True) when ``names`` are exactly the robot's joints (any order) and every
-        effort is finite; it then holds until the next one, for ``watchdog_timeout`` at most.
-        Rejected ones are counted (``rejected_commands``) and change nothing.
+        Accepted (True) when ``names`` are exactly the robot's joints (any order), every effort
+        and rate is finite and the rates are all or none; it then holds until the next one, for
+        ``watchdog_timeout`` at most. Rejected ones are counted (``rejected_commands``) and
+        change nothing.
         """
-        return self.robots[i].set_command(list(names), list(efforts), now)
+        return self.robots[i].set_command(list(names), list(efforts), now, list(velocities))
 
     def write(self, now: float, efforts: Sequence[ArrayLike | None] | None = None) -> None:
         """Send the commands to the devices.

@@ -66,7 +66,9 @@ class HwNode(Node):
             self.create_subscription(
                 JointEffortCommand,
                 f'/{r}/effort_command',
-                lambda msg, i=i: self.core.set_command(i, msg.name, msg.effort, time.monotonic()),
+                lambda msg, i=i: self.core.set_command(
+                    i, msg.name, msg.effort, time.monotonic(), msg.velocity
+                ),
                 CONTROL,
             )
             for i, r in enumerate(names)

@@ -88,6 +88,7 @@ def test_explicit_parameters_win(run):
         ({'dynamixel_port': '/dev/same'}, r'mmr2\.dynamixel_port=.*also the bus of mmr1'),
         ({'mmr2.xbee_api_mode': 1}, r'mmr2\.xbee_api_mode=1: mmr1 shares the host radio'),
         ({'mmr3.base_rate': 1.0}, r'mmr3\.base_rate: no robot'),
+        ({'mmr2.wheel_command': 'torque'}, r"mmr2\.wheel_command=.*'velocity' or 'admittance'"),
         ({'mmr1.servo_ids': [1, 2, 3]}, r'mmr1\.joint_names=.*2 wheel joints'),
         ({'base_rate': 'fast'}, r'base_rate=.fast. \(parameter\): must be a number'),
         ({'base_rate': 500.0}, r'mmr1\.base_rate=500\.0 .*<= control_rate 200'),

@@ -172,6 +172,38 @@ def test_read_write_follow_the_emulated_motion(one):
     assert not s.stopped and s.fault == '' and states[-1].object is None  # no grasps given
 
 
+@pytest.mark.system
+def test_the_wheels_track_the_laws_required_rates(one):
+    """wheel_command velocity (the default): a command that carries the law's required rates
+    sends the wheel rates as the boards' setpoints (clamped to wheel_max_speed), whatever the
+    torque; without rates, the torque goes through the admittance, once said in the log."""
+    board, core = one.board('mmr1'), one.core
+    rates = [1.5, -25.0, 0.1, 0.2, 0.0, 0.0]  # [rad/s]; -25 is over wheel_max_speed (20)
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        now = time.monotonic()
+        assert core.set_command(0, JOINTS, TAU, now, rates)
+        core.write(now)
+        core.read(time.monotonic())
+        time.sleep(1.0 / RATE)
+    assert wait_until(lambda: board.commands and board.commands[-1].speed_right == 1.5)
+    assert board.commands[-1].speed_left == -20.0
+    assert not [m for _, m in one.log if 'no required rates' in m]
+    # In another joint order: the rates follow their names.
+    now = time.monotonic()
+    assert core.set_command(0, JOINTS[::-1], TAU[::-1], now, rates[::-1])
+    np.testing.assert_array_equal(core.robots[0].wheel_rate, [1.5, -25.0])
+    # Rates of the wrong length or not finite: refused, nothing changes.
+    n = core.status(time.monotonic()).robots[0].rejected_commands
+    assert not core.set_command(0, JOINTS, TAU, now, rates[:2])
+    assert not core.set_command(0, JOINTS, TAU, now, [math.nan] + rates[1:])
+    assert core.status(time.monotonic()).robots[0].rejected_commands == n + 2
+    # No rates (a law without them): the admittance integrates the torque, and the log says so.
+    one.cycles(0.3, TAU)
+    assert wait_until(lambda: 0.0 < board.commands[-1].speed_right < 1.5)
+    assert [m for _, m in one.log if 'no required rates' in m]
+
+
 def test_clamps_on_the_wire(one):
     lim = one.cfg.robots[0]['arm_torque_limits'][0]
     one.cycles(0.1, [5.0, -5.0, 9.0, 0.0, 0.0, 0.0])

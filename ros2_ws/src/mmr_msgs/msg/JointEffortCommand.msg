@@ -11,3 +11,8 @@ uint64 step
 string[] name
 # Joint torques [N.m]: for wheels the torque on the wheel axle, for arm joints on the joint axis.
 float64[] effort
+# Required joint rates [rad/s] the law computed this period (q̇_r of (4.18)), same order as
+# name; empty when the law has none (computed torque, backstepping). A backend whose joints are
+# speed-controlled tracks these instead of the torque: the lab's wheels, whose base boards run a
+# PI loop on the wheel speed (docs/hw.md "Wheels").
+float64[] velocity

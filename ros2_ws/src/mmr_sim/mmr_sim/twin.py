@@ -55,10 +55,18 @@ from mmr_sim.world import SimWorld
 
 #: The supply at which the wheel motor's stall torque and no-load speed hold [V].
 NOMINAL_SUPPLY = 12.0
+#: The twin's default physics rate [Hz]. The sim steps at 1 kHz; the twin must keep the wall
+#: clock beside the whole graph, and on a 2-core machine 1 kHz fell behind by seconds (its step
+#: costs 0.5 ms alone, 1.1 ms with both cores busy) where 500 Hz held it (lag under 20 ms). The
+#: grasp constraints stretch more at 2 ms: 0.1-0.4 mm max against 0.005 mm at 1 kHz (measured on
+#: ch4_exp_lab); ``--physics-rate 1000`` where the machine keeps up.
+PHYSICS_RATE = 500.0
 #: Physics steps at most between two services of the ports when the loop is behind [-].
 CATCH_UP = 5
-#: Behind the wall clock by more than this, the twin no longer stands for the lab [s].
-LAG_LIMIT = 0.05
+#: Behind the wall clock by more than this, the twin no longer stands for the lab [s]: its
+#: robots froze that long and then caught up (at most CATCH_UP steps a service). Measured on
+#: this 2-core machine at 500 Hz beside the graph: 2-17 ms in most runs, 60 ms once in 30 s.
+LAG_LIMIT = 0.1
 #: The twin's real-time priority (SCHED_RR, 1..99) where it may set it, else its nice [-].
 RT_PRIORITY = 10
 NICE = -10
@@ -122,6 +130,9 @@ class TwinRecord:
     #: per robot and wheel (right, left): the board's speed setpoint [rad/s], its duty [-] and
     #: the wheel's rate [rad/s]
     wheels: list[list[list[float]]] = field(default_factory=list)
+    #: per robot: the platform's pose x [m], y [m], yaw [rad] (the hw node's odometry is its
+    #: estimate)
+    base_pose: list[list[list[float]]] = field(default_factory=list)
     #: per robot: how many of its servos have their torque on (Torque Enable, no alarm) [-]
     torque_on: list[list[int]] = field(default_factory=list)
 
@@ -411,12 +422,16 @@ class TwinRunner:
     def _record(self, lag: float) -> None:
         r = self.record
         r.wall.append(time.time())
-        speeds, rates = [], []
+        speeds, rates, poses = [], [], []
+        c = self.twin.world.client
         for k, rob in enumerate(self.twin.world.robots):
-            v = self.twin.world.client.getBaseVelocity(rob.body)[0]
+            v = c.getBaseVelocity(rob.body)[0]
+            T = self.twin.world._link_frame(rob.body, -1)  # the platform frame, not its CoM
+            poses.append([float(T[0, 3]), float(T[1, 3]), float(math.atan2(T[1, 0], T[0, 0]))])
             speeds.append(float(math.hypot(v[0], v[1])))
             rates.append(float(np.max(np.abs(self.twin._qd[k][2:]))))
         r.platform_speed.append(speeds)
+        r.base_pose.append(poses)
         r.arm_rate.append(rates)
         r.torque_on.append(
             [
@@ -537,7 +552,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         '--control-period', type=float, required=True, help="[s] of the run (the hw bus cycle)"
     )
-    ap.add_argument('--physics-rate', type=float, default=1000.0, help='[Hz]')
+    ap.add_argument(
+        '--physics-rate',
+        type=float,
+        default=PHYSICS_RATE,
+        help=f'[Hz] (default {PHYSICS_RATE:g}: what a 2-core machine steps in real time beside '
+        'the graph; docs/hw.md)',
+    )
     ap.add_argument(
         '--lab-config', help="the lab's hardware config (default: mmr_hw's config/hw_lab.yaml)"
     )
