@@ -175,7 +175,11 @@ class _Bag:
 
     def command(self, ns: int, step: int) -> object:
         return self.T('mmr_msgs/msg/JointEffortCommand')(
-            header=self.header(ns), step=step, name=['wheel_right_joint'], effort=np.zeros(1)
+            header=self.header(ns),
+            step=step,
+            name=['wheel_right_joint'],
+            effort=np.zeros(1),
+            velocity=np.zeros(0),
         )
 
 

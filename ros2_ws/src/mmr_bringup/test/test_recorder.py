@@ -195,6 +195,7 @@ def _effort(ts, i: int) -> bytes:
         step=i,
         name=['joint_1'],
         effort=np.array([0.5 * i]),
+        velocity=np.array([0.1 * i]),
     )
     return bytes(ts.serialize_cdr(msg, M.__msgtype__))
 

@@ -215,7 +215,7 @@ def make_run(
                 tr.setdefault('effort_k', {}).setdefault(i, []).append(k)
                 bag.write(
                     f'/mmr{i + 1}/effort_command',
-                    Cmd(header=bag.header(ns), step=k, name=JOINTS, effort=tau),
+                    Cmd(header=bag.header(ns), step=k, name=JOINTS, effort=tau, velocity=tau * 0.0),
                     ns,
                 )
             theta = (1.0 + i + 0.01 * k) * np.arange(1, 7) if law == 'vdc' else np.zeros(0)

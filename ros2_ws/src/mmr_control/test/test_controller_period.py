@@ -95,10 +95,15 @@ def test_one_period_from_messages_to_messages():
 
     cmd_msg, state_msg = JointEffortCommand(), ControllerState()  # the node reuses these
     for k in (7, 8):
-        cmd = effort_command(k, 123_000_000 * k, tau, cmd_msg)
+        cmd = effort_command(k, 123_000_000 * k, tau, cmd_msg, law.qd_r)
         assert cmd is cmd_msg and cmd.step == k and stamp_ns(cmd.header) == 123_000_000 * k
         assert list(cmd.name) == list(ACTUATED_JOINTS)
         np.testing.assert_array_equal(np.array(cmd.effort), tau)
+        # The law's required rates (4.18): the twist it was asked for, through its Jacobian.
+        np.testing.assert_array_equal(np.array(cmd.velocity), law.qd_r)
+    _, J, _ = law.kinematics(state)
+    np.testing.assert_allclose(J @ law.qd_r, V_r, atol=1e-9)
+    assert len(effort_command(9, 0, tau, cmd_msg).velocity) == 0  # a law without rates
     measured = Wrench()
     array_to_wrench(F_r + 1.0, measured)
     m = controller_state(7, 5, 'vdc', law, ref, measured, 1e-4, 2, True, state_msg)
