@@ -56,6 +56,15 @@ BENCHMARKS = [
         '≥ 70 % of bare physics\' real-time factor at N = 2, 4, 8; ≥ 1× real time at N = 8.',
     ),
     (
+        'Lab twin',
+        ['bench/bench_twin.py'],
+        'One physics step of ch4_exp_lab\'s world with the twin\'s devices (board PI loops, servo '
+        'tables, motors) against bare stepSimulation, at 1 kHz and 500 Hz; then the twin in '
+        'wall-clock time, idle and with a busy process per core, and its lag.',
+        'keeps the wall clock within its 0.1 s limit beside the graph (mmr run --twin fails '
+        'the run otherwise).',
+    ),
+    (
         'Whole lockstep graph, recording on (make demo)',
         ['bench/bench_graph.py'],
         'ch4_sim (two robots, 200 Hz) through `mmr run`, recording every topic: CPU per period '

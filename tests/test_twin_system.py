@@ -12,6 +12,10 @@ the faults come 0.1 s after the physics starts.
 
 import json
 import math
+import os
+import signal
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -112,3 +116,45 @@ def test_a_twin_fault_ends_in_the_teams_safe_state(tmp_path, ros_env, fault, say
     ]
     assert speeds and max(speeds) < 0.05, speeds[:10]
     assert math.isfinite(summary['grasp_error_max_m'])
+
+
+def test_mmr_twin_on_its_own_opens_the_labs_ports_and_stops_on_ctrl_c(tmp_path, ros_env):
+    """``mmr twin``: the twin of a scenario without a run, its ports linked in --out for a hw
+    node started by hand, the lab config with only the ports replaced; Ctrl-C ends it with its
+    figures (held all along: nobody commanded an arm)."""
+    import yaml
+
+    out = tmp_path / 'twin'
+    proc = subprocess.Popen(
+        ['mmr', 'twin', 'ch4_exp_lab', '--out', str(out)],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        end = time.monotonic() + 120.0
+        while not (out / 'twin_hw.yaml').exists():
+            assert proc.poll() is None, proc.stdout.read()
+            assert time.monotonic() < end, 'no twin_hw.yaml within 120 s'
+            time.sleep(0.1)
+        cfg = yaml.safe_load((out / 'twin_hw.yaml').read_text())
+        lab = yaml.safe_load(Path('ros2_ws/src/mmr_hw/config/hw_lab.yaml').read_text())
+        assert cfg['base_port'] == os.path.realpath(out / 'base')
+        for name in ('mmr1', 'mmr2'):
+            assert cfg['robots'][name]['dynamixel_port'] == os.path.realpath(out / f'dxl_{name}')
+            assert cfg['robots'][name]['base_address'] == lab['robots'][name]['base_address']
+        # Only the ports differ from the lab's file.
+        for key in ('base_port',):
+            cfg.pop(key), lab.pop(key)
+        for name in ('mmr1', 'mmr2'):
+            cfg['robots'][name].pop('dynamixel_port'), lab['robots'][name].pop('dynamixel_port')
+        assert cfg == lab
+    finally:
+        proc.send_signal(signal.SIGINT)
+        text, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, text
+    summary = json.loads((out / 'twin.json').read_text())
+    assert summary['exit'] == 'ok' and summary['physics_steps'] == 0
+    assert summary['released_at'] is None, summary
+    assert not (out / 'base').exists()  # the links go with the twin

@@ -335,6 +335,70 @@ def run_estop(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_twin(args: argparse.Namespace) -> int:
+    """``mmr twin``: the lab twin of a scenario on its own until Ctrl-C, its ports linked as
+    ``OUT/base`` and ``OUT/dxl_<robot>`` and ``OUT/twin_hw.yaml`` for a hw node (docs/hw.md)."""
+    from mmr_bringup.graph import placements, sim_world
+
+    try:
+        scenario = Scenario.load(scenario_path(args.scenario))
+        world = sim_world(scenario, placements(scenario))
+    except (ScenarioError, FileNotFoundError, ValueError) as exc:
+        print(f'mmr twin: {exc}', file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    if (out / 'twin.json').exists() or (out / 'metrics.json').exists():
+        print(f'mmr twin: {out} holds a run already; choose another --out', file=sys.stderr)
+        return 2
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        import yaml
+
+        (out / 'world.yaml').write_text(yaml.safe_dump(world, sort_keys=False), encoding='utf-8')
+    except OSError as exc:
+        print(f'mmr twin: --out {out}: {exc}', file=sys.stderr)
+        return 2
+    cmd = [
+        str(executable_path('mmr_sim', 'twin')),
+        '--world',
+        str(out / 'world.yaml'),
+        '--control-period',
+        repr(scenario.control_period),
+        '--hw-config-out',
+        str(out / 'twin_hw.yaml'),
+        '--summary',
+        str(out / 'twin.json'),
+        '--links',
+        str(out),
+    ]
+    if args.hw_config:
+        cmd += ['--lab-config', str(Path(args.hw_config).resolve())]
+    for flag in ('physics_rate', 'radio_latency', 'radio_loss'):
+        v = getattr(args, flag)
+        if v is not None:
+            cmd += [f'--{flag.replace("_", "-")}', repr(v)]
+    for spec in args.fault:
+        cmd += ['--fault', spec]
+    print(
+        f'mmr twin: {scenario.name}: ports {out}/base (host radio) and '
+        f'{", ".join(f"{out}/dxl_{r}" for r in scenario.robot_names)}; hw config '
+        f'{out}/twin_hw.yaml (ros2 run mmr_hw hw --ros-args -p config_file:=... with the run\'s '
+        'robots, params and control_rate); Ctrl-C to stop',
+        flush=True,
+    )
+    proc = subprocess.Popen(cmd)
+
+    def forward(signum, frame):  # Ctrl-C or a kill of this process: the twin stops and reports
+        proc.send_signal(signal.SIGINT)
+
+    previous = {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return proc.wait()
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def run(args: argparse.Namespace) -> int:
     """``mmr run``: returns the process exit code (0 finished and healthy, 1 a fault: a node
     died or faulted, a stall, the backend stopped the robots; 2 refused before start,
@@ -922,6 +986,24 @@ def main(argv: list[str] | None = None) -> int:
     p_run.add_argument('--freeze', help=argparse.SUPPRESS)
     p_run.add_argument('--command-timeout', type=float, help=argparse.SUPPRESS)
     p_run.set_defaults(func=run)
+    p_twin = sub.add_parser(
+        'twin',
+        help='the lab twin of a scenario on its own, until Ctrl-C: its ports for a hw node '
+        '(docs/hw.md "Twin"; mmr run --twin starts it for a run)',
+    )
+    p_twin.add_argument('scenario', help='a scenario name (mmr list) or a YAML file')
+    p_twin.add_argument('--out', required=True, help='folder: world, ports (links), hw config')
+    p_twin.add_argument('--hw-config', help="the lab's hardware config (default hw_lab.yaml)")
+    for flag, kind, what in (
+        ('--physics-rate', float, 'physics rate [Hz] (default 500)'),
+        ('--radio-latency', float, 'radio latency [s] (default 0.01)'),
+        ('--radio-loss', float, 'radio frame loss 0..1 (default 0)'),
+    ):
+        p_twin.add_argument(flag, type=kind, help=what)
+    p_twin.add_argument(
+        '--fault', action='append', default=[], help='as mmr run --twin-fault (repeatable)'
+    )
+    p_twin.set_defaults(func=run_twin)
     p_list = sub.add_parser('list', help='list the shipped scenarios')
     p_list.set_defaults(func=list_scenarios)
     p_param = sub.add_parser('param', help="a running node's parameters (dump, set)")
