@@ -394,3 +394,42 @@ def test_the_scenario_divergence_bounds_are_the_coordinator_parameters(tmp_path)
     declared = node_spec('coordinator')
     assert declared['divergence.position'].default == 0.5
     assert declared['divergence.orientation'].default == 0.5
+
+
+@pytest.mark.parametrize(
+    ('argv', 'message'),
+    [
+        (['--twin'], '--twin stands in for the lab hardware: use it with --backend hw'),
+        (['--twin-fault', 'supply@1:10000'], '--twin-fault is an option of --twin'),
+        (['--radio-latency', '0.02'], '--radio-latency is an option of --twin'),
+        (['--backend', 'hw', '--twin-physics-rate', '500'], '--twin-physics-rate is an option'),
+    ],
+)
+def test_twin_options_without_the_twin_are_refused_before_anything_starts(
+    tmp_path, capsys, argv, message
+):
+    from mmr_bringup.cli import main
+
+    out = tmp_path / 'run'
+    assert main(['run', 'ch4_exp_lab', '--out', str(out), *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.system
+def test_a_twin_fault_the_twin_cannot_parse_fails_the_run_before_the_graph(
+    tmp_path, capsys, ros_domain_id
+):
+    """The twin refuses a bad --twin-fault when it starts (exit 2): the run fails naming it and
+    no node of the graph is started."""
+    from mmr_bringup.cli import main
+
+    out = tmp_path / 'run'
+    code = main(
+        ['run', 'ch4_exp_lab', '--backend', 'hw', '--twin', '--twin-fault', 'brownout@1:2']
+        + ['--out', str(out), '--domain-id', str(ros_domain_id)]
+    )
+    err = capsys.readouterr().err
+    assert code == 1, err
+    assert 'the twin exited with code 2' in err and "--fault 'brownout@1:2'" in err, err
+    assert sorted(p.name for p in (out / 'logs').iterdir()) == ['twin.log']

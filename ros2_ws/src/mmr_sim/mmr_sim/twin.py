@@ -101,16 +101,24 @@ class Fault:
             raise ValueError(f'--fault {spec!r}: expected one of {forms}')
         try:
             at = float(parts[0])
-            if kind in ('radio_silent',):
-                float(parts[1])
-            elif kind in ('supply', 'corrupt'):
-                int(parts[1])
-            else:
-                int(parts[2])
+            value = {
+                'radio_silent': lambda: float(parts[1]),
+                'supply': lambda: int(parts[1]),
+                'corrupt': lambda: int(parts[1]),
+                'servo_overload': lambda: int(parts[2]),
+            }[kind]()
         except ValueError:
             raise ValueError(f'--fault {spec!r}: a number is not a number') from None
-        if not at >= 0.0:
+        if not (math.isfinite(at) and at >= 0.0):
             raise ValueError(f'--fault {spec!r}: the time after the release must be >= 0 s')
+        lo, hi = {
+            'radio_silent': (1e-3, 3600.0),
+            'supply': (0, 65535),
+            'corrupt': (1, 100000),
+            'servo_overload': (0, 253),
+        }[kind]
+        if not lo <= value <= hi:
+            raise ValueError(f'--fault {spec!r}: {value} is outside {lo}..{hi}')
         return cls(kind, at, tuple(parts[1:]))
 
 
@@ -315,7 +323,6 @@ class TwinRunner:
                 raise ValueError(f'fault {f.kind}: no servo {f.args[1]} on a robot {f.args[0]!r}')
         self._faults = sorted(faults, key=lambda f: f.at)
         self._restore: list[tuple[float, Fault]] = []
-        names = twin.world.robot_names
         self.radio_pty = Pty(str(link_dir / 'base') if link_dir else None)
         self.dxl_ptys = [Pty(str(link_dir / f'dxl_{n}') if link_dir else None) for n in names]
         self.record = TwinRecord()

@@ -256,3 +256,25 @@ def test_the_sdk_talks_to_the_twin_over_its_pseudo_terminal():
         bus.close()
         runner.close()
         twin.close()
+
+
+@pytest.mark.parametrize(
+    ('spec', 'message'),
+    [
+        ('radio_silent@1', 'expected one of'),
+        ('brownout@1:2', 'expected one of'),
+        ('radio_silent@x:2', 'not a number'),
+        ('radio_silent@-1:2', '>= 0 s'),
+        ('radio_silent@1:0', 'outside'),
+        ('supply@1:70000', 'outside'),
+        ('corrupt@1:0', 'outside'),
+        ('servo_overload@1:mmr1', 'expected one of'),
+    ],
+)
+def test_bad_fault_specs_are_refused(spec, message):
+    from mmr_sim.twin import Fault
+
+    with pytest.raises(ValueError, match=message):
+        Fault.parse(spec)
+    ok = Fault.parse('servo_overload@0.5:mmr2:3')
+    assert (ok.kind, ok.at, ok.args) == ('servo_overload', 0.5, ('mmr2', '3'))
