@@ -339,6 +339,7 @@ def run_twin(args: argparse.Namespace) -> int:
     """``mmr twin``: the lab twin of a scenario on its own until Ctrl-C, its ports linked as
     ``OUT/base`` and ``OUT/dxl_<robot>`` and ``OUT/twin_hw.yaml`` for a hw node (docs/hw.md)."""
     from mmr_bringup.graph import placements, sim_world
+    from mmr_bringup.twin_run import twin_command
 
     try:
         scenario = Scenario.load(scenario_path(args.scenario))
@@ -358,27 +359,17 @@ def run_twin(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f'mmr twin: --out {out}: {exc}', file=sys.stderr)
         return 2
-    cmd = [
-        str(executable_path('mmr_sim', 'twin')),
-        '--world',
-        str(out / 'world.yaml'),
-        '--control-period',
-        repr(scenario.control_period),
-        '--hw-config-out',
-        str(out / 'twin_hw.yaml'),
-        '--summary',
-        str(out / 'twin.json'),
-        '--links',
-        str(out),
-    ]
-    if args.hw_config:
-        cmd += ['--lab-config', str(Path(args.hw_config).resolve())]
+    options = ['--links', str(out)]
     for flag in ('physics_rate', 'radio_latency', 'radio_loss'):
         v = getattr(args, flag)
         if v is not None:
-            cmd += [f'--{flag.replace("_", "-")}', repr(v)]
+            options += [f'--{flag.replace("_", "-")}', repr(v)]
     for spec in args.fault:
-        cmd += ['--fault', spec]
+        options += ['--fault', spec]
+    lab = Path(args.hw_config).resolve() if args.hw_config else None
+    cmd = twin_command(
+        executable_path('mmr_sim', 'twin'), out, scenario.control_period, lab, options
+    )
     print(
         f'mmr twin: {scenario.name}: ports {out}/base (host radio) and '
         f'{", ".join(f"{out}/dxl_{r}" for r in scenario.robot_names)}; hw config '

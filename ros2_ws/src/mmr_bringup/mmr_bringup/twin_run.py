@@ -25,6 +25,30 @@ STOP_TIMEOUT = 20.0
 SAFE_STATE_S = 2.5
 
 
+def twin_command(
+    exe: Path,
+    out: Path,
+    control_period: float,
+    lab_config: Path | None,
+    options: list[str] | None = None,
+) -> list[str]:
+    """The twin's command line for the run folder ``out``: its world ``out/world.yaml``, the
+    hw config it writes ``out/twin_hw.yaml``, its figures ``out/twin.json``."""
+    return [
+        str(exe),
+        '--world',
+        str(out / 'world.yaml'),
+        '--control-period',
+        repr(control_period),
+        '--hw-config-out',
+        str(out / 'twin_hw.yaml'),
+        '--summary',
+        str(out / 'twin.json'),
+        *(['--lab-config', str(lab_config)] if lab_config else []),
+        *(options or []),
+    ]
+
+
 class TwinError(RuntimeError):
     """The twin did not start, or died."""
 
@@ -61,19 +85,7 @@ class TwinProcess:
         self.summary_file = out / 'twin.json'
         self.log = out / 'logs' / 'twin.log'
         self.log.parent.mkdir(parents=True, exist_ok=True)
-        cmd = [
-            str(exe),
-            '--world',
-            str(out / 'world.yaml'),
-            '--control-period',
-            repr(control_period),
-            '--hw-config-out',
-            str(self.hw_config),
-            '--summary',
-            str(self.summary_file),
-            *(['--lab-config', str(lab_config)] if lab_config else []),
-            *(options or []),
-        ]
+        cmd = twin_command(exe, out, control_period, lab_config, options)
         with open(self.log, 'wb') as fh:
             self.proc = subprocess.Popen(
                 cmd,
@@ -203,11 +215,16 @@ def truth_errors(bag: Path, record_file: Path) -> dict | None:
     ref = np.array(series['/object/reference'])
     if not len(ref):
         return None
+
+    def nearest(t):
+        """Index of the record sample nearest each of the stamps ``t`` (within its span)."""
+        k = np.clip(np.searchsorted(wall, t), 1, len(wall) - 1)
+        return np.where(t - wall[k - 1] < wall[k] - t, k - 1, k)
+
     ref = ref[(ref[:, 0] >= wall[0]) & (ref[:, 0] <= wall[-1])]
     if not len(ref):
         return None
-    k = np.clip(np.searchsorted(wall, ref[:, 0]), 1, len(wall) - 1)
-    near = np.where(ref[:, 0] - wall[k - 1] < wall[k] - ref[:, 0], k - 1, k)
+    near = nearest(ref[:, 0])
     e = np.linalg.norm(pos[near] - ref[:, 1:4], axis=1)
     dots = np.abs(np.sum(quat[near] * ref[:, 4:8], axis=1)).clip(0.0, 1.0)
     ang = 2.0 * np.arccos(dots)
@@ -220,7 +237,7 @@ def truth_errors(bag: Path, record_file: Path) -> dict | None:
     est = np.array(series['/object/state'])
     if len(est):
         est = est[(est[:, 0] >= wall[0]) & (est[:, 0] <= wall[-1])]
-        k = np.clip(np.searchsorted(wall, est[:, 0]), 1, len(wall) - 1)
-        near = np.where(est[:, 0] - wall[k - 1] < wall[k] - est[:, 0], k - 1, k)
+    if len(est):
+        near = nearest(est[:, 0])
         out['estimate_gap_max_m'] = float(np.max(np.linalg.norm(pos[near] - est[:, 1:4], axis=1)))
     return out

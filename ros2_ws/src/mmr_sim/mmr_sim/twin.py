@@ -31,6 +31,7 @@ longer the lab, and its summary says so (``real_time_held``: false).
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import os
@@ -333,7 +334,7 @@ class TwinRunner:
 
     def hw_config(self, lab: dict) -> dict:
         """``lab`` (a hardware config file's mapping) with only the port names replaced."""
-        out = json.loads(json.dumps(lab))
+        out = copy.deepcopy(lab)
         out['base_port'] = self.radio_pty.port
         robots = out.setdefault('robots', {})
         for n, pty in zip(self.twin.world.robot_names, self.dxl_ptys, strict=True):

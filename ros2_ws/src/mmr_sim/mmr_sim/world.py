@@ -686,7 +686,7 @@ class SimWorld:
             if r.constraint is not None:
                 wrench = self._grasp_wrench(r)
                 T_wa = T_wo @ r.T_o_attach
-                gerr = max(gerr, float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3])))
+                gerr = max(gerr, _grasp_gap(T_wg, T_wa))
                 aerr = max(aerr, rotation_angle(T_wg[:3, :3].T @ T_wa[:3, :3]))
             load = self._wheel_load(r)
             if self.step_count > 0 and load.size:  # contacts exist once physics has stepped
@@ -709,8 +709,7 @@ class SimWorld:
         for r in self.robots:
             if r.constraint is not None:
                 T_wg = self._link_frame(r.body, r.grasp_link)
-                T_wa = T_wo @ r.T_o_attach
-                gerr = max(gerr, float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3])))
+                gerr = max(gerr, _grasp_gap(T_wg, T_wo @ r.T_o_attach))
         op, oq = _pq(T_wo)
         return op, oq, gerr
 
@@ -793,6 +792,12 @@ def add_rotors(c, body: int, joints: Sequence[int], rotor: Sequence[float]) -> N
         inertia = list(c.getDynamicsInfo(body, j)[2])
         inertia[2] += float(jm)
         c.changeDynamics(body, j, localInertiaDiagonal=inertia)
+
+
+def _grasp_gap(T_wg: np.ndarray, T_wa: np.ndarray) -> float:
+    """The grasp error [m]: how far the grasp frame's origin is from its attachment point on
+    the object (the fixed constraint's stretch)."""
+    return float(np.linalg.norm(T_wa[:3, 3] - T_wg[:3, 3]))
 
 
 def _base_name(c: bullet_client.BulletClient, body: int) -> str:

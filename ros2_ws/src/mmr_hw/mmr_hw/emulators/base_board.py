@@ -43,10 +43,6 @@ class Wheel:
     integ: float = 0.0  # [rad] ∫ speed error
     duty: float = 0.0  # [-] −1..1
 
-    def step(self, dt: float, kp: float, ki: float, enabled: bool, supply: float) -> None:
-        self.control(dt, kp, ki, enabled)
-        self.plant(dt, supply)
-
     def control(self, dt: float, kp: float, ki: float, enabled: bool) -> None:
         """The board's PI on the wheel speed from the encoder (``omega_m``): the duty cycle."""
         if enabled:
