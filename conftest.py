@@ -17,7 +17,8 @@ what it started.
 process the second core idled much of the time (between a graph's lockstep round trips, in
 the single-threaded tests), 1707-1919 s of pytest from a fresh clone (CI14, CI17); two workers
 keep both cores busy (CI18: 1390 s). :func:`pytest_xdist_make_scheduler` keeps each file on one
-worker (its module fixtures run once) and the files that share a session run on the same one;
+worker (its module fixtures run once), and the files that share a session run, or that start
+hw nodes (never beside the lab twin), run on the same one;
 :func:`pytest_collection_modifyitems` hands out the longest first, so both workers end together.
 """
 
@@ -137,10 +138,16 @@ def pytest_runtest_teardown(item, nextitem):
 
 # pytest-xdist: groups and order ---------------------------------------------------------------
 
-#: Files that share a session run (``ch4_vdc_run``): one work unit, so the run is made once.
+#: Files run as one work unit: those that share a session run (``ch4_vdc_run``), so the run is
+#: made once, and the hw node's (``lab_hw``), so that no hw node runs beside the lab twin: the
+#: twin's SCHED_RR preempts every normal process, and a hw node missing its guardian's 0.5 s
+#: heartbeat is killed (CI, 2026-12-24: one beside the twin tests, in its start-up).
 SHARED_RUNS = {
     'tests/test_closed_loop.py': 'ch4_vdc_run',
     'tests/test_force_observer_system.py': 'ch4_vdc_run',
+    'tests/test_hw_node.py': 'lab_hw',
+    'tests/test_hw_system.py': 'lab_hw',
+    'tests/test_twin_system.py': 'lab_hw',
 }
 #: The work units that take longest, longest first (``--durations`` of a full ``make test``):
 #: handed out first; everything else follows, files with system tests before the others.
@@ -149,8 +156,8 @@ LONGEST_FIRST = [
     'tests/test_laws_system.py',
     'tests/test_sliding_mode_system.py',
     'tests/test_formation_system.py',
+    'lab_hw',
     'tests/test_run_stop.py',
-    'tests/test_hw_system.py',
 ]
 
 

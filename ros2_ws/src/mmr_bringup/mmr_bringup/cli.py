@@ -360,7 +360,7 @@ def run_twin(args: argparse.Namespace) -> int:
         print(f'mmr twin: --out {out}: {exc}', file=sys.stderr)
         return 2
     options = ['--links', str(out)]
-    for flag in ('physics_rate', 'radio_latency', 'radio_loss'):
+    for flag in ('physics_rate', 'radio_latency', 'radio_loss', 'rt_priority'):
         v = getattr(args, flag)
         if v is not None:
             options += [f'--{flag.replace("_", "-")}', repr(v)]
@@ -440,6 +440,7 @@ def run(args: argparse.Namespace) -> int:
         ('--radio-latency', 'radio_latency'),
         ('--radio-loss', 'radio_loss'),
         ('--twin-physics-rate', 'twin_physics_rate'),
+        ('--twin-rt-priority', 'twin_rt_priority'),
     ):
         v = getattr(args, attr, None)
         if v is not None:
@@ -966,6 +967,12 @@ def main(argv: list[str] | None = None) -> int:
         help="--twin: the twin's physics rate [Hz] (default 500)",
     )
     p_run.add_argument(
+        '--twin-rt-priority',
+        type=int,
+        help="--twin: the twin's SCHED_RR priority 1..99, 0 for a nice of -10 only (default 10, "
+        'where allowed; it preempts every normal process of the machine)',
+    )
+    p_run.add_argument(
         '--twin-fault',
         action='append',
         help='--twin: a fault T s after the physics starts: radio_silent@T:D, '
@@ -989,6 +996,7 @@ def main(argv: list[str] | None = None) -> int:
         ('--physics-rate', float, 'physics rate [Hz] (default 500)'),
         ('--radio-latency', float, 'radio latency [s] (default 0.01)'),
         ('--radio-loss', float, 'radio frame loss 0..1 (default 0)'),
+        ('--rt-priority', int, 'SCHED_RR priority 1..99, 0 for nice -10 only (default 10)'),
     ):
         p_twin.add_argument(flag, type=kind, help=what)
     p_twin.add_argument(

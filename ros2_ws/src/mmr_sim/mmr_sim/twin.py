@@ -68,7 +68,11 @@ CATCH_UP = 5
 #: robots froze that long and then caught up (at most CATCH_UP steps a service). Measured on
 #: this 2-core machine at 500 Hz beside the graph: 2-17 ms in most runs, 60 ms once in 30 s.
 LAG_LIMIT = 0.1
-#: The twin's real-time priority (SCHED_RR, 1..99) where it may set it, else its nice [-].
+#: The twin's real-time priority (SCHED_RR, 1..99; ``--rt-priority``, 0 for none) where this user
+#: may set it, else its nice [-]. With a nice alone the twin fell 0.19-0.68 s behind the wall
+#: clock on this 2-core machine (its graph's shutdown; a parallel test). With SCHED_RR it
+#: preempts every normal process of the machine: one twin per machine and nothing else timed
+#: beside it (a hw node of a parallel test missed its guardian's 0.5 s heartbeat; CI).
 RT_PRIORITY = 10
 NICE = -10
 #: Period of the twin's own record (object, grasp error, lag) [s].
@@ -506,17 +510,19 @@ class TwinRunner:
             p.close()
 
 
-def _raise_priority() -> str:
+def _raise_priority(rt_priority: int = RT_PRIORITY) -> str:
     """The physical world is never starved: the twin asks for the round-robin real-time class
-    (:data:`RT_PRIORITY`) where this user may (root, CAP_SYS_NICE), else a nice of :data:`NICE`,
-    so that the graph's processes do not push its physics behind the wall clock. It sleeps in
-    ``select`` between physics steps, and the kernel's real-time throttling (95 % of a core by
-    default) bounds it if it cannot. Returns what it got."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(RT_PRIORITY))
-        return f'SCHED_RR priority {RT_PRIORITY}'
-    except (OSError, AttributeError):
-        pass
+    at ``rt_priority`` (1..99) where this user may (root, CAP_SYS_NICE), else (or with 0) a nice
+    of :data:`NICE`, so that the graph's processes do not push its physics behind the wall
+    clock. It sleeps in ``select`` between physics steps; in the real-time class it preempts
+    every normal process of the machine, bounded by the kernel's real-time throttling (95 % of
+    a core by default) if it cannot keep up. Returns what it got."""
+    if rt_priority:
+        try:
+            os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(rt_priority))
+            return f'SCHED_RR priority {rt_priority}'
+        except (OSError, AttributeError):
+            pass
     try:
         os.setpriority(os.PRIO_PROCESS, 0, NICE)
     except OSError as exc:
@@ -578,6 +584,13 @@ def main(argv=None) -> int:
     ap.add_argument('--radio-throughput', type=float, default=35_000.0, help='[bit/s]')
     ap.add_argument('--seed', type=int, default=0, help='of the radio loss draws')
     ap.add_argument(
+        '--rt-priority',
+        type=int,
+        default=RT_PRIORITY,
+        help=f'SCHED_RR priority 1..99 where allowed, 0 for a nice of {NICE} only (default '
+        f'{RT_PRIORITY}; it preempts every normal process of the machine; docs/hw.md)',
+    )
+    ap.add_argument(
         '--fault',
         action='append',
         default=[],
@@ -585,6 +598,8 @@ def main(argv=None) -> int:
         'servo_overload@T:ROBOT:ID, supply@T:MV, corrupt@T:N (repeatable)',
     )
     args = ap.parse_args(argv)
+    if not 0 <= args.rt_priority <= 99:
+        ap.error(f'--rt-priority {args.rt_priority}: 0 (none) or 1..99')
     try:
         d = yaml.safe_load(Path(args.world).read_text(encoding='utf-8'))
         # The twin has no control period of its own: its devices act on every physics step.
@@ -596,7 +611,7 @@ def main(argv=None) -> int:
     except (OSError, ValueError, yaml.YAMLError) as exc:
         print(f'mmr twin: {exc}', file=sys.stderr)
         return 2
-    priority = _raise_priority()
+    priority = _raise_priority(args.rt_priority)
     stopping = []
     signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))

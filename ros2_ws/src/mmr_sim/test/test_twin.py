@@ -278,3 +278,16 @@ def test_bad_fault_specs_are_refused(spec, message):
         Fault.parse(spec)
     ok = Fault.parse('servo_overload@0.5:mmr2:3')
     assert (ok.kind, ok.at, ok.args) == ('servo_overload', 0.5, ('mmr2', '3'))
+
+
+@pytest.mark.parametrize('priority', ['-1', '100'])
+def test_a_real_time_priority_out_of_range_is_refused(priority, capsys):
+    from mmr_sim.twin import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(
+            ['--world', 'w.yaml', '--control-period', '0.015', '--hw-config-out', 'h.yaml']
+            + ['--rt-priority', priority]
+        )
+    assert exc.value.code == 2
+    assert f'--rt-priority {priority}: 0 (none) or 1..99' in capsys.readouterr().err
