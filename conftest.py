@@ -141,7 +141,8 @@ def pytest_runtest_teardown(item, nextitem):
 #: Files run as one work unit: those that share a session run (``ch4_vdc_run``), so the run is
 #: made once, and the hw node's (``lab_hw``), so that no hw node runs beside the lab twin: the
 #: twin's SCHED_RR preempts every normal process, and a hw node missing its guardian's 0.5 s
-#: heartbeat is killed (CI, 2026-12-24: one beside the twin tests, in its start-up).
+#: heartbeat is killed (CI, 2026-12-24: one was, in its start-up, with the twin tests probably
+#: on the other worker).
 SHARED_RUNS = {
     'tests/test_closed_loop.py': 'ch4_vdc_run',
     'tests/test_force_observer_system.py': 'ch4_vdc_run',
