@@ -392,6 +392,7 @@ def test_garbage_frames_are_counted_and_dropped(rig):
     assert int(value(s, 'unknown_payloads')) >= 1 and int(value(s, 'unknown_type')) >= 1
     assert int(value(s, 'payload_errors')) >= 2
     assert len(probe.odom) - n_tel > 20  # telemetry keeps flowing (20 Hz, 2 s, 6 lost)
+    assert radio.faulted == {'drop': 0, 'corrupt': 2, 'corrupt_payload': 2, 'truncate': 2}
 
 
 def test_watchdog_stops_motors(rig):

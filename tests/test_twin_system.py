@@ -118,6 +118,70 @@ def test_a_twin_fault_ends_in_the_teams_safe_state(tmp_path, ros_env, fault, say
     assert math.isfinite(summary['grasp_error_max_m'])
 
 
+#: A corrupted burst of this many board frames (about 0.2 s of the two boards' telemetry).
+BURST = 8
+
+
+def test_a_short_silence_and_a_corrupted_burst_are_ridden_through(tmp_path, ros_env):
+    """Faults within the stated limits stop nothing: the radio silent for 0.2 s (under the hw
+    node's 0.5 s radio timeout; the boards' 0.25 s watchdog may trip for the one base period
+    until the next command re-enables them: docs/hw_protocol.md) and a burst of corrupted board
+    frames (dropped on their checksum and counted, never taken for telemetry). The run
+    completes, every servo keeps its torque, and the object stays carried in the physics."""
+    out = tmp_path / 'run'
+    run = mmr_run(
+        ['run', SCENARIO, '--backend', 'hw', '--twin']
+        + ['--twin-fault', 'radio_silent@1.0:0.2', '--twin-fault', f'corrupt@2.5:{BURST}']
+        + ['--duration', '5', '--out', str(out)],
+        ros_env,
+    )
+    logs = '\n'.join(f'--- {p.name}\n{p.read_text()[-2500:]}' for p in (out / 'logs').glob('*'))
+    assert run.returncode == 0, f'{run.stdout}\n{run.stderr}\n{logs}'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    summary = json.loads((out / 'twin.json').read_text())
+    record = json.loads((out / 'twin_record.json').read_text())
+    assert metrics['complete'] is True and summary['real_time_held'], summary
+    released = summary['released_at']
+    faults = [(round(w - released, 1), what) for w, what in record['faults']]
+    assert [f[1] for f in faults] == [
+        'radio silent for 0.2 s',
+        'radio back',
+        f'{BURST} corrupted board frames',
+    ], faults
+    assert [f[0] for f in faults] == pytest.approx([1.0, 1.2, 2.5], abs=0.05), faults
+    # The team never stopped: all eight servos in torque mode through the run (its end is
+    # the graph's stop, then the safe state the twin records after it).
+    until = released + 4.5
+    on = [sum(v) for w, v in zip(record['wall'], record['torque_on'], strict=True) if w < until]
+    assert on and min(on) == 8, sorted(set(on))
+    # The burst: every corrupted frame the twin sent was dropped and counted by the hw node
+    # (the host radio's frame errors, shared by the boards behind it).
+    radio, link = summary['radio'], metrics['hw_link']
+    assert radio['corrupted'] == BURST, radio
+    assert [v['frame_errors'] for v in link['robots'].values()] == [BURST, BURST], link
+    # The link figures: a command's age at its board is part of its round trip, which adds
+    # at least the way back (10 ms of latency); the bus cycle keeps the 15 ms period.
+    for r, v in link['robots'].items():
+        assert v['command_rtts'] > 50, (r, v)
+        assert radio['command_age_p50_s'] + 0.01 < v['command_rtt_p50_s'], (r, v, radio)
+    assert link['bus_cycle_time_p99_s'] < 1.0 / link['control_rate_hz'], link
+    # Carried: the object in the physics stayed on its reference (a dropped one falls 0.2 m).
+    truth = metrics['twin']['truth']
+    assert truth['position_max_m'] < 0.02, truth
+
+    def rtt(key):
+        return [round(v[key] * 1e3, 1) for v in link['robots'].values()]
+
+    print(
+        f'\nsilence 0.2 s + {BURST} corrupted frames: object in the physics RMS '
+        f'{truth["position_rms_m"] * 1e3:.2f} / max {truth["position_max_m"] * 1e3:.2f} mm, '
+        f'twin lag max {summary["lag_max_s"] * 1e3:.1f} ms; command age at the boards p50/p99 '
+        f'{radio["command_age_p50_s"] * 1e3:.1f}/{radio["command_age_p99_s"] * 1e3:.1f} ms, '
+        f'round trip p50/p99 {rtt("command_rtt_p50_s")}/{rtt("command_rtt_p99_s")} ms, '
+        f'bus cycle p99 {link["bus_cycle_time_p99_s"] * 1e3:.2f} ms'
+    )
+
+
 def test_mmr_twin_on_its_own_opens_the_labs_ports_and_stops_on_ctrl_c(tmp_path, ros_env):
     """``mmr twin``: the twin of a scenario without a run, its ports linked in --out for a hw
     node started by hand, the lab config with only the ports replaced; Ctrl-C ends it with its

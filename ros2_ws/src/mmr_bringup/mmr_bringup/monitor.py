@@ -56,6 +56,9 @@ class RunMonitor(Node):
         self._last_elapsed = float('-inf')
         #: First ERROR status a backend reported on /diagnostics, as "name: message".
         self.backend_error: str | None = None
+        #: The last values of each /diagnostics status, by its name (the hw node's link figures:
+        #: :func:`mmr_bringup.metrics.hw_link`).
+        self.diagnostics: dict[str, dict[str, str]] = {}
         self._start_client = self.create_client(Trigger, f'{self.head}/start')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos.STATUS)
         self.create_subscription(SimStatus, '/sim/status', self._on_sim, qos.STATUS)
@@ -144,6 +147,8 @@ class RunMonitor(Node):
 
     # -- callbacks --------------------------------------------------------------------------------
     def _on_diag(self, m: DiagnosticArray) -> None:
+        for st in m.status:
+            self.diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
         if self.backend_error is None:
             for st in m.status:
                 if st.level == DiagnosticStatus.ERROR:

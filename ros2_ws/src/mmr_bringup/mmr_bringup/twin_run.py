@@ -180,9 +180,15 @@ def summary_lines(summary: dict | None) -> str:
         out.append(
             f'  twin radio              {radio["utilisation"] * 100:.1f} % of '
             f'{radio["throughput_bps"] / 1000:g} kb/s, {radio["frames"]} frames, '
-            f'{radio["lost"]} lost, delay p50/p99 {radio["delay_p50_s"] * 1000:.1f}/'
-            f'{radio["delay_p99_s"] * 1000:.1f} ms'
+            f'{radio["lost"]} lost, {radio.get("corrupted", 0)} corrupted, delay p50/p99 '
+            f'{radio["delay_p50_s"] * 1000:.1f}/{radio["delay_p99_s"] * 1000:.1f} ms'
         )
+        if 'command_age_p50_s' in radio:
+            out.append(
+                f'  twin wheel commands     {radio["commands"]}, age at the boards p50/p99 '
+                f'{radio["command_age_p50_s"] * 1000:.1f}/'
+                f'{radio["command_age_p99_s"] * 1000:.1f} ms'
+            )
     return '\n'.join(out)
 
 

@@ -100,6 +100,9 @@ def _robot(r: RobotStatus, p0: RobotStatus | None, t0: float, now: float, ports:
             'supply_voltage_V': r.supply_voltage,
             'speed_setpoint_right_rad_s': r.speed_setpoint[0],
             'speed_setpoint_left_rad_s': r.speed_setpoint[1],
+            'command_rtt_p50_ms': 1e3 * r.command_rtt_p50,
+            'command_rtt_p99_ms': 1e3 * r.command_rtt_p99,
+            'command_rtts': r.command_rtts,
         },
     )
     errs = list(r.servo_errors)
@@ -219,6 +222,7 @@ def diagnostics(status: HwStatus, previous: HwStatus | None = None) -> list[Stat
                 'cycles': status.cycles,
                 'cycle_time_mean_ms': 1e3 * sum(times) / len(times) if times else math.nan,
                 'cycle_time_max_ms': 1e3 * max(times) if times else math.nan,
+                'cycle_time_p99_run_ms': 1e3 * status.cycle_time_p99,
                 'overruns': status.overruns,
             },
         )

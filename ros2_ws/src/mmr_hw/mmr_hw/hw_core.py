@@ -75,6 +75,7 @@ from mmr_hw import payload as pl
 from mmr_hw.base_link import BaseLink, LinkStats, XBeeHost
 from mmr_hw.dynamixel_bus import ArmState, DynamixelBus
 from mmr_hw.errors import DynamixelCommError, HwError
+from mmr_hw.histogram import LatencyHistogram
 from mmr_hw.hw_config import HwConfig, RobotConfig
 from mmr_hw.transport import open_port
 from mmr_hw.wheel_core import DiffDriveOdometry, EncoderUnwrap, SecondOrderFilter, TorqueToSpeed
@@ -103,6 +104,9 @@ LogFn = Callable[[str, str], None]
 SAFE_STOP_REPEAT_S = 0.1
 #: Team stop: a robot not commanded yet has this long after the team's first command [s].
 TEAM_START_S = 2.0
+#: Wheel commands kept for their round trip until answered [-]: 64 base periods (3 s at 20 Hz);
+#: older ones were lost on the way or never answered.
+SENT_KEPT = 64
 
 
 class ServoShutdown(HwError):
@@ -176,6 +180,11 @@ class RobotStatus:
     board_faults: int  # payload.FAULT_* bits of the last telemetry
     supply_voltage: float  # [V] (nan: no telemetry yet)
     speed_setpoint: tuple[float, float]  # [rad/s] right, left, last sent
+    #: [s] since configure: a wheel command's send -> the telemetry it triggered, as this node
+    #: reads it (the radio both ways, the board, and up to one control period of waiting).
+    command_rtt_p50: float
+    command_rtt_p99: float
+    command_rtts: int  # commands answered (the round trips measured) [-]
 
 
 @dataclass(frozen=True)
@@ -210,6 +219,7 @@ class HwStatus:
     cycles: int  # completed write/read cycles
     overruns: int  # cycles longer than 1 / control_rate
     cycle_times: tuple[float, ...]  # [s] of the cycles since the previous status()
+    cycle_time_p99: float  # [s] over every cycle since configure
     fault: str
     fault_robot: str
     object: ObjectStatus | None
@@ -272,6 +282,9 @@ class _Robot:
         self.base_setpoint = np.zeros(2)
         self.next_base = math.inf  # ``now`` of the next wheel command / heartbeat [s]
         self.next_heartbeat = math.inf
+        #: The wheel commands not answered yet: sequence number -> ``now`` of their send [s].
+        self.sent: dict[int, float] = {}
+        self.rtt = LatencyHistogram()
 
     # -- start-up ----------------------------------------------------------------------------
     def activate(self, now: float) -> None:
@@ -354,11 +367,14 @@ class _Robot:
             self.next_base = _next(self.next_base, 1.0 / p['base_rate'], now)
             if self.fresh(now):
                 self.base_setpoint = self.wheel_setpoint()
-                self.base.send_wheels(*(self.base_setpoint * self.wheel_dir), enable=True)
+                seq = self.base.send_wheels(*(self.base_setpoint * self.wheel_dir), enable=True)
             else:
                 self.admittance.reset()
                 self.base_setpoint = np.zeros(2)
-                self.base.send_wheels(0.0, 0.0, enable=False)
+                seq = self.base.send_wheels(0.0, 0.0, enable=False)
+            self.sent[seq] = now
+            while len(self.sent) > SENT_KEPT:  # the oldest: lost on the way, or unanswered
+                del self.sent[next(iter(self.sent))]
         if now >= self.next_heartbeat:
             self.next_heartbeat = _next(self.next_heartbeat, 1.0 / p['heartbeat_rate'], now)
             self.base.send_heartbeat(int(now * 1000))
@@ -385,6 +401,9 @@ class _Robot:
         self.odom.update(self.wheel_pos[0], self.wheel_pos[1])
         self.last_telemetry = t
         self.last_telemetry_time = now
+        sent = self.sent.pop(t.cmd_seq, None)  # the first telemetry that names the command
+        if sent is not None:
+            self.rtt.add(now - sent)
         if t.faults & pl.FAULT_UNDERVOLTAGE:
             raise BoardUndervoltage(
                 f'{self.name} base board: undervoltage, supply {t.supply_mv} mV'
@@ -520,6 +539,7 @@ class HardwareCore:
         self.cycles = 0
         self.overruns = 0
         self._cycle_times: list[float] = []
+        self._cycle_hist = LatencyHistogram()
         self._cycle_t0: float | None = None
         self.start_time = math.nan
         self.active = False
@@ -709,6 +729,7 @@ class HardwareCore:
         dt = time.perf_counter() - t0
         self.cycles += 1
         self._cycle_times.append(dt)
+        self._cycle_hist.add(dt)
         if dt > 1.0 / self.control_rate:
             self.overruns += 1
         return state
@@ -846,6 +867,9 @@ class HardwareCore:
                     board_faults=tel.faults if tel else 0,
                     supply_voltage=(tel.supply_mv / 1000.0) if tel else math.nan,
                     speed_setpoint=(float(r.base_setpoint[0]), float(r.base_setpoint[1])),
+                    command_rtt_p50=r.rtt.quantile(0.5),
+                    command_rtt_p99=r.rtt.quantile(0.99),
+                    command_rtts=r.rtt.n,
                 )
             )
         hosts = tuple(
@@ -867,6 +891,7 @@ class HardwareCore:
             cycles=self.cycles,
             overruns=self.overruns,
             cycle_times=times,
+            cycle_time_p99=self._cycle_hist.quantile(0.99),
             fault=self.fault,
             fault_robot=self.fault_robot,
             object=self._object_status(),

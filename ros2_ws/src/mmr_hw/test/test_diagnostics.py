@@ -52,6 +52,9 @@ def robot(k: int, **changes) -> RobotStatus:
         board_faults=0,
         supply_voltage=12.0,
         speed_setpoint=(0.0, 0.0),
+        command_rtt_p50=0.02,
+        command_rtt_p99=0.035,
+        command_rtts=10,
     )
     return dataclasses.replace(r, **changes)
 
@@ -66,6 +69,7 @@ def snapshot(t: float, robots, tx: int = 0, rx: int = 0, **changes) -> HwStatus:
         cycles=0,
         overruns=0,
         cycle_times=(),
+        cycle_time_p99=0.005,
         fault='',
         fault_robot='',
         object=None,
@@ -126,6 +130,9 @@ def test_rates_over_the_window_between_two_snapshots():
     assert cyc['cycles_per_s'] == pytest.approx(200.0)
     assert cyc['cycle_time_mean_ms'] == pytest.approx(3.0)
     assert cyc['cycle_time_max_ms'] == pytest.approx(4.0) and cyc['overruns'] == 3
+    assert cyc['cycle_time_p99_run_ms'] == pytest.approx(5.0)  # since configure, not the window
+    assert base['command_rtt_p50_ms'] == pytest.approx(20.0)
+    assert base['command_rtt_p99_ms'] == pytest.approx(35.0) and base['command_rtts'] == 10
     # Without a previous snapshot: since start_time, from zero.
     first = by_name(diagnostics(b))['hw/bus_cycle'].values
     assert first['cycles_per_s'] == pytest.approx(500 / 12.0)

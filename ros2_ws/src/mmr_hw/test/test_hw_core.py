@@ -241,6 +241,29 @@ def test_watchdog_with_explicit_time(one):
     assert wait_until(lambda: board.commands[-1].enable is True)
 
 
+def test_the_command_round_trip_is_measured_from_its_send_to_its_telemetry(one):
+    """A wheel command's round trip (diagnostics ``command_rtt_*``): from the ``now`` of the
+    write that sent it to the ``now`` of the read that got the first telemetry naming it."""
+    core, board = one.core, one.board('mmr1')
+    t0 = time.monotonic() + 0.1  # past the first base period since activate
+    n = len(board.commands)
+    for k, rtt in enumerate((0.025, 0.040, 0.030)):
+        t = t0 + k * 0.1  # one base period (20 Hz) and more apart: one wheel command each
+        assert core.set_command(0, JOINTS, TAU, t)
+        core.write(t)
+        assert wait_until(lambda n=n + k + 1: len(board.commands) >= n)
+        got = 0
+        end = time.monotonic() + 5.0
+        while not got and time.monotonic() < end:  # the emulator answers a little later
+            got = len(core.read(t + rtt).robots[0].odometry)
+            time.sleep(0.002)
+        assert got == 1
+    st = core.status(t0 + 1.0).robots[0]
+    assert st.command_rtts == 3
+    assert st.command_rtt_p50 == pytest.approx(0.030, abs=1e-4)
+    assert st.command_rtt_p99 == pytest.approx(0.040, abs=1e-4)
+
+
 def test_rejected_commands_change_nothing(one):
     core, now = one.core, time.monotonic()
     assert not core.set_command(0, JOINTS[:5], TAU[:5], now)

@@ -65,6 +65,9 @@ def test_a_wheel_command_crosses_the_air_and_its_telemetry_comes_back_across_it(
     assert radio.arrived(air + 0.0099) == b''
     assert radio.arrived(air + 0.0101) == b''  # delivered; the telemetry is on the air now
     assert [c.seq for c in board.commands] == [7]
+    # Its age at the board: from the host port to the delivery (air time + latency + the
+    # 0.1 ms this call came after its arrival).
+    assert radio.command_ages == [pytest.approx(air + 0.0101)]
     tel_air = 8.0 * pl.SIZE[pl.TELEMETRY] / link.throughput
     t_back = air + 0.0101 + tel_air + 0.01
     assert radio.arrived(t_back - 0.0002) == b''
@@ -73,6 +76,11 @@ def test_a_wheel_command_crosses_the_air_and_its_telemetry_comes_back_across_it(
     assert len(pkts) == 1
     tel = pl.decode(bytes(pkts[0].rf_data))
     assert isinstance(tel, pl.Telemetry) and tel.cmd_seq == 7
+    # A heartbeat is no wheel command: no age.
+    hb = pl.encode(pl.Heartbeat(8, 123))
+    radio.on_bytes(xbee.transmit_request(0, ADDR, hb, escaped=True), 1.0)
+    radio.arrived(2.0)
+    assert len(radio.command_ages) == 1
 
 
 def test_without_a_link_the_radio_answers_at_once():

@@ -502,6 +502,12 @@ class TwinRunner:
                 'utilisation': st.busy / span if span == span and span > 0 else math.nan,
                 'delay_p50_s': _pct(st.delays, 50),
                 'delay_p99_s': _pct(st.delays, 99),
+                # A wheel command's age at its board: from the host port (the hw node's write,
+                # as the twin reads it) through the air to the board [s].
+                'command_age_p50_s': _pct(tw.radio.command_ages, 50),
+                'command_age_p99_s': _pct(tw.radio.command_ages, 99),
+                'commands': len(tw.radio.command_ages),
+                'corrupted': tw.radio.faulted['corrupt'],
             }
         return out
 

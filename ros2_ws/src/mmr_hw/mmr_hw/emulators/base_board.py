@@ -194,6 +194,11 @@ class BaseRadio:
         self._drop = self._corrupt = self._corrupt_payload = self._truncate = 0
         self._inject = bytearray()
         self.gone = False
+        #: Through a link: each wheel command's age at its board, from the ``now`` its frame came
+        #: off the host port (``on_bytes``) to that of its delivery (``arrived``) [s].
+        self.command_ages: list[float] = []
+        #: Reply frames sent with a fault applied, by kind (drop, corrupt, ...) [-].
+        self.faulted = {'drop': 0, 'corrupt': 0, 'corrupt_payload': 0, 'truncate': 0}
 
     # -- fault injection ---------------------------------------------------------------------
     def drop_next(self, n: int = 1) -> None:
@@ -230,6 +235,7 @@ class BaseRadio:
         )
         if fault:
             setattr(self, fault, getattr(self, fault) - 1)
+            self.faulted[fault[1:]] += 1
         if fault == '_drop':
             return b''
         if fault == '_corrupt_payload':
@@ -260,7 +266,7 @@ class BaseRadio:
             if self.link is None:
                 out += self._deliver(pkt, now)
             else:
-                self.link.send(now, len(pkt.rf_data or b''), ('up', pkt))
+                self.link.send(now, len(pkt.rf_data or b''), ('up', pkt, now))
         return bytes(out)
 
     def _deliver(self, pkt, now: float) -> bytes:
@@ -292,7 +298,11 @@ class BaseRadio:
             if self.gone:
                 continue
             if item[0] == 'up':
+                board = self.boards.get(xbee.addr64_int(item[1].x64bit_dest_addr))
+                n = len(board.commands) if board is not None else 0
                 out += self._deliver(item[1], now)
+                if board is not None and len(board.commands) > n:
+                    self.command_ages.append(now - item[2])
             else:
                 out += self._frame(item[1], item[2])
         return bytes(out)
