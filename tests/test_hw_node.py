@@ -295,7 +295,12 @@ def test_object_state_at_rest_is_robot_1_forward_kinematics(rig):
 
 def test_joint_states_and_odom_follow_the_emulated_motion(rig):
     probe, bus, radio = rig['probe'], rig['bus'], rig['radio']
+    n_js, n_odom = len(probe.js), len(probe.odom)
     probe.run(1.5, TAU)
+    # Odometry every control period (100 Hz) like the joint states, not only at the 20 Hz of
+    # the telemetry: between two, the latest estimate again (docs/topics.md).
+    new_js, new_odom = len(probe.js) - n_js, len(probe.odom) - n_odom
+    assert new_odom >= 0.9 * new_js and new_odom > 3 * BASE_RATE * 1.5, (new_odom, new_js)
     js = probe.js[-1]
     assert list(js.name) == JOINTS  # docs/topics.md order
     # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi, mx64 docstring)
@@ -382,7 +387,7 @@ def test_garbage_frames_are_counted_and_dropped(rig):
     # A well-formed frame of an unknown type (0x95 node identification) and an unknown payload.
     radio.inject(b'\x7e\x00\x02\x95\x00\x6a')
     radio.inject(xbee.receive_packet(ADDR, 0x1000, b'\x77\x00\x00', True))
-    n_tel = len(probe.odom)
+    tel_before = int(value(diag(probe.diag[-1], 'mmr1/base_link'), 'telemetry'))
     probe.run(2.0, TAU)
     assert proc.poll() is None, rig['log'].read_text()
     s = diag(probe.diag[-1], 'mmr1/base_link')
@@ -391,7 +396,8 @@ def test_garbage_frames_are_counted_and_dropped(rig):
     assert after - before >= 8
     assert int(value(s, 'unknown_payloads')) >= 1 and int(value(s, 'unknown_type')) >= 1
     assert int(value(s, 'payload_errors')) >= 2
-    assert len(probe.odom) - n_tel > 20  # telemetry keeps flowing (20 Hz, 2 s, 6 lost)
+    # Telemetry keeps flowing (20 Hz, 2 s, 6 lost).
+    assert int(value(s, 'telemetry')) - tel_before > 20, s
     assert radio.faulted == {'drop': 0, 'corrupt': 2, 'corrupt_payload': 2, 'truncate': 2}
 
 

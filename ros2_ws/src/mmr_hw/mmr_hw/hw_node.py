@@ -6,8 +6,9 @@ identical to the sim node's (``/<robot>/joint_states``, ``/odom``, ``/ee_wrench`
 A thin layer over :class:`mmr_hw.hw_core.HardwareCore` (devices, watchdog, odometry, team
 faults) and :func:`mmr_hw.diagnostics.diagnostics`. Per control period (``control_rate``):
 ``core.write`` (Goal Torques; wheels and heartbeat when due), ``core.read`` (telemetry,
-arm state), then joint_states / ee_wrench of every robot, odometry per telemetry and the object
-state from robot 1's forward kinematics, all with one stamp. Commands are handed to the core
+arm state), then joint_states / ee_wrench of every robot, its odometry (the new samples of the
+telemetry, or the latest estimate again between two) and the object state from robot 1's
+forward kinematics, all with one stamp. Commands are handed to the core
 as they arrive. Configuration: :mod:`mmr_hw.hw_config` (explicit parameters, config_file).
 """
 
@@ -31,7 +32,7 @@ from mmr_description import odom_frame
 from mmr_hw.diagnostics import diagnostics, format_value
 from mmr_hw.errors import HwError
 from mmr_hw.hw_config import NODE_PARAMS, ROBOT_PARAMS, HwConfig, load_config_file, resolve
-from mmr_hw.hw_core import HardwareCore, HwState
+from mmr_hw.hw_core import HardwareCore, HwState, OdometrySample
 from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
 from mmr_ros.node_main import spin_node
@@ -164,7 +165,12 @@ class HwNode(Node):
     def _publish(self, s: HwState) -> None:
         stamp = self.get_clock().now().to_msg()
         for i, r in enumerate(s.robots):
-            for sample in r.odometry:
+            # Every cycle, like the sim's: the new samples of this read's telemetry or, between
+            # two (it comes at the base rate over the radio, which drops some), the latest
+            # estimate again. A telemetry gap is this node's to judge: its radio_timeout stops
+            # the team, where a controller would stop commanding after 0.1 s of a silent odom
+            # (the arms limp under the object: a 0.2 s radio gap made one of two twin runs diverge).
+            for sample in r.odometry or (OdometrySample(r.base_pose, r.base_twist),):
                 o = Odometry()
                 o.header.stamp = stamp
                 # REP 105: dead reckoning is in the robot's odom frame, which starts on world
