@@ -54,7 +54,7 @@ from mmr_bringup.graph import (
     scenario_path,
     write_run_files,
 )
-from mmr_bringup.metrics import METRIC_KEYS, hw_link, hw_link_lines, run_health, summary_table
+from mmr_bringup.metrics import METRIC_KEYS, run_health, summary_table
 from mmr_bringup.param_tool import add_arguments as add_param_arguments
 from mmr_bringup.param_tool import domain_id_arg, run_param
 from mmr_bringup.report import add_arguments as add_report_arguments
@@ -735,12 +735,11 @@ def run(args: argparse.Namespace) -> int:
                     'robots': len(scenario.robots),
                     'exit_codes': codes,
                     **({'twin': twin_summary} if twin else {}),
-                    **(
-                        {'hw_link': hw_link(monitor.diagnostics, scenario.robot_names)}
-                        if args.backend == 'hw'
-                        else {}
-                    ),
                 }
+                if args.backend == 'hw':  # the hw node's own link figures (docs/hw.md)
+                    from mmr_hw.diagnostics import link_figures
+
+                    info['hw_link'] = link_figures(monitor.diagnostics, scenario.robot_names)
             if twin and twin_summary is not None:
                 try:
                     twin_summary['truth'] = twin_truth_errors(bag, out / 'twin_record.json')
@@ -756,7 +755,9 @@ def run(args: argparse.Namespace) -> int:
             else:
                 print(f'\n{scenario.name} / {scenario.law}:\n{summary_table(metrics)}')
                 if args.backend == 'hw':
-                    print(hw_link_lines(metrics.get('hw_link')))
+                    from mmr_hw.diagnostics import link_lines
+
+                    print(link_lines(metrics.get('hw_link')))
                 if twin:
                     print(twin_summary_lines(twin_summary))
             outputs = 'metrics.json, scenario.yaml, logs/' + ('' if scratch else ', bag/')

@@ -19,15 +19,7 @@ import numpy as np
 
 from mmr_control.rotations import rotation_angle as angle_of
 
-__all__ = [
-    'METRIC_KEYS',
-    'control_chatter',
-    'hw_link',
-    'hw_link_lines',
-    'rotation_angle',
-    'run_health',
-    'tracking_metrics',
-]
+__all__ = ['METRIC_KEYS', 'control_chatter', 'rotation_angle', 'run_health', 'tracking_metrics']
 
 #: Keys every metrics.json has (null where a run cannot give them).
 METRIC_KEYS = (
@@ -54,72 +46,6 @@ def run_health(metrics: Mapping[str, Any]) -> str | None:
         per = ', '.join(f'{r} {n}' for r, n in inputs.items() if n)
         reasons.append(f'controllers rejected inputs ({per}; see their logs)')
     return 'unhealthy run: ' + '; '.join(reasons) if reasons else None
-
-
-def _num(values: Mapping[str, str], key: str) -> float:
-    try:
-        return float(values[key])
-    except (KeyError, ValueError):
-        return math.nan
-
-
-def _count(values: Mapping[str, str], key: str) -> int | None:
-    v = _num(values, key)
-    return int(v) if math.isfinite(v) else None
-
-
-def hw_link(diagnostics: Mapping[str, Mapping[str, str]], robots) -> dict[str, Any] | None:
-    """The link figures of a hw run (``metrics.json`` ``hw_link``) from the last values of the
-    hw node's ``/diagnostics`` statuses (docs/hw.md "Diagnostics"); None without them.
-
-    The bus cycle's p99 and each robot's command round trip are over the whole run (the node
-    keeps them since its start); the air share is that of the last diagnostics window, with its
-    budget (docs/hw_protocol.md). Times in seconds."""
-    cyc, radio = diagnostics.get('hw/bus_cycle'), diagnostics.get('hw/base_radio')
-    if cyc is None:
-        return None
-    out: dict[str, Any] = {
-        'control_rate_hz': _num(cyc, 'control_rate_Hz'),
-        'bus_cycles': _count(cyc, 'cycles'),
-        'bus_cycle_time_p99_s': 1e-3 * _num(cyc, 'cycle_time_p99_run_ms'),
-        'bus_overruns': _count(cyc, 'overruns'),
-        'air_utilisation': _num(radio or {}, 'air_utilisation_estimate'),
-        'air_utilisation_budget': _num(radio or {}, 'air_utilisation_budget'),
-        'robots': {},
-    }
-    for r in robots:
-        base = diagnostics.get(f'{r}/base_link', {})
-        arm = diagnostics.get(f'{r}/arm', {})
-        out['robots'][r] = {
-            'command_rtt_p50_s': 1e-3 * _num(base, 'command_rtt_p50_ms'),
-            'command_rtt_p99_s': 1e-3 * _num(base, 'command_rtt_p99_ms'),
-            'command_rtts': _count(base, 'command_rtts'),
-            'telemetry': _count(base, 'telemetry'),
-            'frame_errors': _count(base, 'frame_errors'),
-            'arm_comm_errors': _count(arm, 'comm_errors'),
-        }
-    return out
-
-
-def hw_link_lines(link: Mapping[str, Any] | None) -> str:
-    """``hw_link`` for the end of ``mmr run``."""
-    if not link:
-        return '  hw link: no diagnostics from the hw node'
-    period = 1.0 / link['control_rate_hz'] if link['control_rate_hz'] else math.nan
-    out = [
-        f'  hw bus cycle p99        {link["bus_cycle_time_p99_s"] * 1e3:.2f} ms of the '
-        f'{period * 1e3:.1f} ms period, {link["bus_overruns"]} overruns in '
-        f'{link["bus_cycles"]} cycles',
-        f'  hw radio air share      {link["air_utilisation"] * 100:.1f} % (budget '
-        f'{link["air_utilisation_budget"] * 100:.1f} %; the last window)',
-    ]
-    for r, v in link['robots'].items():
-        out.append(
-            f'  hw {r:<20} command round trip p50/p99 {v["command_rtt_p50_s"] * 1e3:.1f}/'
-            f'{v["command_rtt_p99_s"] * 1e3:.1f} ms ({v["command_rtts"]}), frame errors '
-            f'{v["frame_errors"]}, arm comm errors {v["arm_comm_errors"]}'
-        )
-    return '\n'.join(out)
 
 
 #: The float figures of :func:`tracking_metrics`.

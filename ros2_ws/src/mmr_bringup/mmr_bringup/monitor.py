@@ -57,7 +57,7 @@ class RunMonitor(Node):
         #: First ERROR status a backend reported on /diagnostics, as "name: message".
         self.backend_error: str | None = None
         #: The last values of each /diagnostics status, by its name (the hw node's link figures:
-        #: :func:`mmr_bringup.metrics.hw_link`).
+        #: :func:`mmr_hw.diagnostics.link_figures`).
         self.diagnostics: dict[str, dict[str, str]] = {}
         self._start_client = self.create_client(Trigger, f'{self.head}/start')
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos.STATUS)

@@ -7,11 +7,14 @@ and the previous one, for the rates over the window between them) into :class:`S
 ``diagnostic_msgs/DiagnosticArray``. Statuses (docs/hw.md §Diagnostics): per robot
 ``<robot>/base_link``, ``<robot>/arm``, ``<robot>/command``, ``<robot>/ee_wrench``, then
 ``hw/base_radio``, ``hw/bus_cycle`` and, with the object state on, ``hw/object_state``.
+:func:`link_figures` reads the link figures of a run back from their values as they arrive
+(strings): ``mmr run``'s ``metrics.json`` ``hw_link``.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,7 +23,17 @@ from mmr_hw import payload as pl
 from mmr_hw.budget import BITS_PER_BYTE, RADIO_THROUGHPUT, budget
 from mmr_hw.hw_core import HwStatus, RobotStatus
 
-__all__ = ['AIR_SHARE_FULL', 'ERROR', 'OK', 'WARN', 'Status', 'diagnostics', 'format_value']
+__all__ = [
+    'AIR_SHARE_FULL',
+    'ERROR',
+    'OK',
+    'WARN',
+    'Status',
+    'diagnostics',
+    'format_value',
+    'link_figures',
+    'link_lines',
+]
 
 #: Levels, the values of diagnostic_msgs/DiagnosticStatus.
 OK, WARN, ERROR = 0, 1, 2
@@ -244,3 +257,71 @@ def diagnostics(status: HwStatus, previous: HwStatus | None = None) -> list[Stat
             )
         )
     return out
+
+
+# -- reading them back: the link figures of a run -------------------------------------------
+def _num(values: Mapping[str, str], key: str) -> float:
+    try:
+        return float(values[key])
+    except (KeyError, ValueError):
+        return math.nan
+
+
+def _count(values: Mapping[str, str], key: str) -> int | None:
+    v = _num(values, key)
+    return int(v) if math.isfinite(v) else None
+
+
+def link_figures(values: Mapping[str, Mapping[str, str]], robots) -> dict[str, Any] | None:
+    """The link figures of a hw run (``metrics.json`` ``hw_link``) from the last values of this
+    module's statuses as they arrive on ``/diagnostics`` (strings, by status name: what
+    ``mmr run``'s watcher keeps); None without them.
+
+    The bus cycle's p99 and each robot's command round trip are over the whole run (the node
+    keeps them since its start); the air share is that of the last diagnostics window, with its
+    budget (docs/hw_protocol.md). Times in seconds."""
+    cyc, radio = values.get('hw/bus_cycle'), values.get('hw/base_radio')
+    if cyc is None:
+        return None
+    out: dict[str, Any] = {
+        'control_rate_hz': _num(cyc, 'control_rate_Hz'),
+        'bus_cycles': _count(cyc, 'cycles'),
+        'bus_cycle_time_p99_s': 1e-3 * _num(cyc, 'cycle_time_p99_run_ms'),
+        'bus_overruns': _count(cyc, 'overruns'),
+        'air_utilisation': _num(radio or {}, 'air_utilisation_estimate'),
+        'air_utilisation_budget': _num(radio or {}, 'air_utilisation_budget'),
+        'robots': {},
+    }
+    for r in robots:
+        base = values.get(f'{r}/base_link', {})
+        arm = values.get(f'{r}/arm', {})
+        out['robots'][r] = {
+            'command_rtt_p50_s': 1e-3 * _num(base, 'command_rtt_p50_ms'),
+            'command_rtt_p99_s': 1e-3 * _num(base, 'command_rtt_p99_ms'),
+            'command_rtts': _count(base, 'command_rtts'),
+            'telemetry': _count(base, 'telemetry'),
+            'frame_errors': _count(base, 'frame_errors'),
+            'arm_comm_errors': _count(arm, 'comm_errors'),
+        }
+    return out
+
+
+def link_lines(link: Mapping[str, Any] | None) -> str:
+    """``hw_link`` for the end of ``mmr run``."""
+    if not link:
+        return '  hw link: no diagnostics from the hw node'
+    period = 1.0 / link['control_rate_hz'] if link['control_rate_hz'] else math.nan
+    out = [
+        f'  hw bus cycle p99        {link["bus_cycle_time_p99_s"] * 1e3:.2f} ms of the '
+        f'{period * 1e3:.1f} ms period, {link["bus_overruns"]} overruns in '
+        f'{link["bus_cycles"]} cycles',
+        f'  hw radio air share      {link["air_utilisation"] * 100:.1f} % (budget '
+        f'{link["air_utilisation_budget"] * 100:.1f} %; the last window)',
+    ]
+    for r, v in link['robots'].items():
+        out.append(
+            f'  hw {r:<20} command round trip p50/p99 {v["command_rtt_p50_s"] * 1e3:.1f}/'
+            f'{v["command_rtt_p99_s"] * 1e3:.1f} ms ({v["command_rtts"]}), frame errors '
+            f'{v["frame_errors"]}, arm comm errors {v["arm_comm_errors"]}'
+        )
+    return '\n'.join(out)

@@ -11,7 +11,15 @@ from mmr_hw import mx64
 from mmr_hw import payload as pl
 from mmr_hw.base_link import LinkStats
 from mmr_hw.budget import RADIO_THROUGHPUT, budget
-from mmr_hw.diagnostics import ERROR, OK, WARN, diagnostics, format_value
+from mmr_hw.diagnostics import (
+    ERROR,
+    OK,
+    WARN,
+    diagnostics,
+    format_value,
+    link_figures,
+    link_lines,
+)
 from mmr_hw.hw_config import resolve
 from mmr_hw.hw_core import HostStatus, HwStatus, ObjectStatus, RobotStatus
 from mmr_hw.xbee import DeframerStats
@@ -137,6 +145,49 @@ def test_rates_over_the_window_between_two_snapshots():
     first = by_name(diagnostics(b))['hw/bus_cycle'].values
     assert first['cycles_per_s'] == pytest.approx(500 / 12.0)
     assert math.isnan(by_name(diagnostics(a))['hw/bus_cycle'].values['cycle_time_mean_ms'])
+
+
+def _on_the_wire(status: HwStatus) -> dict[str, dict[str, str]]:
+    """What ``mmr run``'s watcher keeps of /diagnostics: each status's values as strings."""
+    return {s.name: {k: format_value(v) for k, v in s.values.items()} for s in diagnostics(status)}
+
+
+def test_the_link_figures_of_a_run_read_back_from_the_statuses_on_the_wire():
+    status = snapshot(
+        10.0,
+        [
+            robot(0, link=LinkStats(payload_tx=4000, payload_rx=6000, telemetry=100)),
+            robot(1, command_rtt_p50=0.019, comm_errors=3, frame_errors=8),
+        ],
+        control_rate=66.0,
+        cycles=660,
+        overruns=2,
+        cycle_time_p99=0.0052,
+    )
+    link = link_figures(_on_the_wire(status), ['mmr1', 'mmr2'])
+    assert link['bus_cycle_time_p99_s'] == pytest.approx(0.0052)
+    assert (link['bus_cycles'], link['bus_overruns']) == (660, 2)
+    assert link['control_rate_hz'] == pytest.approx(66.0)
+    # mmr1's RF payload (10 kB in 10 s) over the 35 kb/s channel, and the budget of 2 robots.
+    assert link['air_utilisation'] == pytest.approx(8 * 10_000 / 10.0 / RADIO_THROUGHPUT, rel=1e-5)
+    assert link['air_utilisation_budget'] == pytest.approx(budget(2, 20.0).air_share, rel=1e-5)
+    m1, m2 = link['robots']['mmr1'], link['robots']['mmr2']
+    assert m1['command_rtt_p50_s'] == pytest.approx(0.020)
+    assert m1['command_rtt_p99_s'] == pytest.approx(0.035)
+    assert (m1['command_rtts'], m1['telemetry'], m1['frame_errors']) == (10, 100, 0)
+    assert m2['command_rtt_p50_s'] == pytest.approx(0.019)
+    assert (m2['frame_errors'], m2['arm_comm_errors']) == (8, 3)
+    lines = link_lines(link)
+    assert '5.20 ms of the 15.2 ms period' in lines and '20.0/35.0 ms (10)' in lines, lines
+
+
+def test_no_statuses_no_link_figures():
+    assert link_figures({}, ['mmr1']) is None
+    assert 'no diagnostics' in link_lines(None)
+    # A status without a figure gives NaN / None, not an error.
+    link = link_figures({'hw/bus_cycle': {'cycles': 'x'}}, ['mmr1'])
+    assert link['bus_cycles'] is None and math.isnan(link['bus_cycle_time_p99_s'])
+    assert link['robots']['mmr1']['command_rtts'] is None
 
 
 def test_team_fault_is_an_error_everywhere():
