@@ -447,6 +447,9 @@ def run(args: argparse.Namespace) -> int:
             if not twin:
                 print(f'mmr run: {flag} is an option of --twin', file=sys.stderr)
                 return 2
+            if attr == 'twin_rt_priority' and not 0 <= v <= 99:
+                print(f'mmr run: {flag} {v}: 0 (none) or 1..99', file=sys.stderr)
+                return 2
             twin_options += [flag.replace('--twin-', '--'), repr(v)]
     for spec in getattr(args, 'twin_fault', None) or []:
         if not twin:

@@ -403,6 +403,10 @@ def test_the_scenario_divergence_bounds_are_the_coordinator_parameters(tmp_path)
         (['--twin-fault', 'supply@1:10000'], '--twin-fault is an option of --twin'),
         (['--radio-latency', '0.02'], '--radio-latency is an option of --twin'),
         (['--backend', 'hw', '--twin-physics-rate', '500'], '--twin-physics-rate is an option'),
+        (
+            ['--backend', 'hw', '--twin', '--twin-rt-priority', '100'],
+            '--twin-rt-priority 100: 0 (none) or 1..99',
+        ),
     ],
 )
 def test_twin_options_without_the_twin_are_refused_before_anything_starts(

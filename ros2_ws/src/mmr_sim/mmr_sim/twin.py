@@ -72,7 +72,8 @@ LAG_LIMIT = 0.1
 #: may set it, else its nice [-]. With a nice alone the twin fell 0.19-0.68 s behind the wall
 #: clock on this 2-core machine (its graph's shutdown; a parallel test). With SCHED_RR it
 #: preempts every normal process of the machine: one twin per machine and nothing else timed
-#: beside it (a hw node of a parallel test missed its guardian's 0.5 s heartbeat; CI).
+#: beside it (in CI a hw node of a parallel test missed its guardian's 0.5 s heartbeat, probably
+#: for that; not reproduced).
 RT_PRIORITY = 10
 NICE = -10
 #: Period of the twin's own record (object, grasp error, lag) [s].
