@@ -295,12 +295,7 @@ def test_object_state_at_rest_is_robot_1_forward_kinematics(rig):
 
 def test_joint_states_and_odom_follow_the_emulated_motion(rig):
     probe, bus, radio = rig['probe'], rig['bus'], rig['radio']
-    n_js, n_odom = len(probe.js), len(probe.odom)
     probe.run(1.5, TAU)
-    # Odometry every control period (100 Hz) like the joint states, not only at the 20 Hz of
-    # the telemetry: between two, the latest estimate again (docs/topics.md).
-    new_js, new_odom = len(probe.js) - n_js, len(probe.odom) - n_odom
-    assert new_odom >= 0.9 * new_js and new_odom > 3 * BASE_RATE * 1.5, (new_odom, new_js)
     js = probe.js[-1]
     assert list(js.name) == JOINTS  # docs/topics.md order
     # Arm: joint angle = direction * (servo angle - pi) (joint_offsets default pi, mx64 docstring)
@@ -329,6 +324,26 @@ def test_joint_states_and_odom_follow_the_emulated_motion(rig):
     # telemetry is at most two base periods (2 / 20 Hz) old.
     lag = 2.0 / BASE_RATE * wheel_speed
     assert board.right.theta_m / GEAR - lag - 0.01 <= js.position[0] <= board.right.theta_m / GEAR
+
+
+def test_odometry_keeps_the_base_rate_through_lost_telemetry(rig):
+    """Telemetry the radio loses does not silence /odom (a controller stops commanding after
+    0.1 s of a silent input): once a sample is a base period late, the hw node publishes the
+    latest estimate again (docs/topics.md). Before, 0.3 s of lost telemetry was 0.3 s without
+    odometry."""
+    probe, radio = rig['probe'], rig['radio']
+    probe.run(0.5, TAU)
+    n, drops = len(probe.odom), radio.faulted['drop']
+    radio.drop_next(6)  # the next 6 telemetries: 0.3 s at 20 Hz (under the 0.5 s radio timeout)
+    probe.run(1.0, TAU)
+    assert radio.faulted['drop'] - drops == 6
+    # From the last one before the drops on (the gap may open at once).
+    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in probe.odom[n - 1 :]]
+    gaps = np.diff(stamps)
+    assert len(stamps) > 10 and gaps.max() < 0.1, gaps.max()
+    # Not every control period either: about the base rate (the held estimates fill the gap).
+    assert len(stamps) < 2 * BASE_RATE * 1.2, len(stamps)
+    assert rig['proc'].poll() is None, rig['log'].read_text()
 
 
 def test_goal_torques_on_the_wire(rig):
@@ -381,6 +396,7 @@ def test_garbage_frames_are_counted_and_dropped(rig):
     before = int(value(diag(probe.diag[-1], 'mmr1/base_link'), 'frame_errors'))
     rng = np.random.default_rng(7)
     radio.inject(rng.integers(0, 256, 2000, dtype=np.uint8).tobytes())  # noise
+    faulted_before = dict(radio.faulted)  # the rig is the module's: counts from before
     radio.corrupt_next(2)  # XBee checksum broken
     radio.corrupt_payload_next(2)  # payload CRC broken
     radio.truncate_next(2)
@@ -398,7 +414,8 @@ def test_garbage_frames_are_counted_and_dropped(rig):
     assert int(value(s, 'payload_errors')) >= 2
     # Telemetry keeps flowing (20 Hz, 2 s, 6 lost).
     assert int(value(s, 'telemetry')) - tel_before > 20, s
-    assert radio.faulted == {'drop': 0, 'corrupt': 2, 'corrupt_payload': 2, 'truncate': 2}
+    faulted = {k: v - faulted_before[k] for k, v in radio.faulted.items()}
+    assert faulted == {'drop': 0, 'corrupt': 2, 'corrupt_payload': 2, 'truncate': 2}
 
 
 def test_watchdog_stops_motors(rig):

@@ -192,12 +192,14 @@ def summary_lines(summary: dict | None) -> str:
     return '\n'.join(out)
 
 
-def truth_errors(bag: Path, record_file: Path) -> dict | None:
+def truth_errors(bag: Path, record_file: Path, settle: float = 2.0) -> dict | None:
     """The object's errors in the twin's physics (its truth, not the hw node's estimate):
     position RMS and max [m] and orientation RMS [rad] against ``/object/reference`` at the
     reference's stamps (wall time on the hardware, as the twin's record), over the samples where
-    the twin was recording; and the largest gap between the hw node's ``/object/state`` (robot
-    1's forward kinematics on its odometry) and that truth [m]. None without data."""
+    the twin was recording from ``settle`` [s] after the first reference on (the start
+    transient left out, as in the run's own metrics: :func:`mmr_bringup.metrics.tracking_metrics`);
+    and the largest gap, over the whole run, between the hw node's ``/object/state`` (robot 1's
+    forward kinematics on its odometry) and that truth [m]. None without data."""
     import numpy as np
     from rosbags.highlevel import AnyReader
 
@@ -227,7 +229,7 @@ def truth_errors(bag: Path, record_file: Path) -> dict | None:
         k = np.clip(np.searchsorted(wall, t), 1, len(wall) - 1)
         return np.where(t - wall[k - 1] < wall[k] - t, k - 1, k)
 
-    ref = ref[(ref[:, 0] >= wall[0]) & (ref[:, 0] <= wall[-1])]
+    ref = ref[(ref[:, 0] >= max(wall[0], ref[:, 0].min() + settle)) & (ref[:, 0] <= wall[-1])]
     if not len(ref):
         return None
     near = nearest(ref[:, 0])
@@ -239,6 +241,7 @@ def truth_errors(bag: Path, record_file: Path) -> dict | None:
         'position_max_m': float(np.max(e)),
         'orientation_rms_rad': float(np.sqrt(np.mean(ang**2))),
         'samples': len(ref),
+        'settle_s': settle,
     }
     est = np.array(series['/object/state'])
     if len(est):

@@ -7,8 +7,8 @@ A thin layer over :class:`mmr_hw.hw_core.HardwareCore` (devices, watchdog, odome
 faults) and :func:`mmr_hw.diagnostics.diagnostics`. Per control period (``control_rate``):
 ``core.write`` (Goal Torques; wheels and heartbeat when due), ``core.read`` (telemetry,
 arm state), then joint_states / ee_wrench of every robot, its odometry (the new samples of the
-telemetry, or the latest estimate again between two) and the object state from robot 1's
-forward kinematics, all with one stamp. Commands are handed to the core
+telemetry, or the latest estimate again once one is a base period late) and the object state
+from robot 1's forward kinematics, all with one stamp. Commands are handed to the core
 as they arrive. Configuration: :mod:`mmr_hw.hw_config` (explicit parameters, config_file).
 """
 
@@ -77,6 +77,8 @@ class HwNode(Node):
         self._pub_obj = self.create_publisher(ObjectState, '/object/state', STATE)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self._last_status = None
+        #: ``now`` of each robot's last odometry message [s] (held estimates: _publish).
+        self._odom_sent = [-math.inf] * len(names)
         # The team safe stop, latched (wheels disabled, then every servo torque off).
         self.estop = EmergencyStop(
             self, lambda why: self.core.team_fault('operator', f'{ESTOP_FAULT}: {why}')
@@ -165,12 +167,20 @@ class HwNode(Node):
     def _publish(self, s: HwState) -> None:
         stamp = self.get_clock().now().to_msg()
         for i, r in enumerate(s.robots):
-            # Every cycle, like the sim's: the new samples of this read's telemetry or, between
-            # two (it comes at the base rate over the radio, which drops some), the latest
-            # estimate again. A telemetry gap is this node's to judge: its radio_timeout stops
-            # the team, where a controller would stop commanding after 0.1 s of a silent odom
-            # (the arms limp under the object: a 0.2 s radio gap made one of two twin runs diverge).
-            for sample in r.odometry or (OdometrySample(r.base_pose, r.base_twist),):
+            # At least at the base rate: the new samples of this read's telemetry or, when one
+            # is late (the radio drops some), the latest estimate again once a base period has
+            # passed. A telemetry gap is this node's to judge (its radio_timeout stops the team);
+            # a silent /odom would stop the controllers after 0.1 s, the arms limp under the
+            # object (a 0.2 s radio gap made one of two twin runs diverge). Not every cycle:
+            # with the latest estimate every period, three recorded 12 s twin runs of three
+            # diverged (5-12 s), where odometry per telemetry carried two of two (the cause is
+            # not established; the bus cycle overran alike in both).
+            samples = r.odometry
+            if not samples and s.time - self._odom_sent[i] >= 1.0 / self.cfg.robots[i]['base_rate']:
+                samples = (OdometrySample(r.base_pose, r.base_twist),)
+            if samples:
+                self._odom_sent[i] = s.time
+            for sample in samples:
                 o = Odometry()
                 o.header.stamp = stamp
                 # REP 105: dead reckoning is in the robot's odom frame, which starts on world
