@@ -415,8 +415,9 @@ def test_a_silent_robot_stops_the_team(two):
     assert t_before - t_last <= limit < t_fault - t_last
     status = core.status(time.monotonic())
     assert status.fault_robot == 'mmr2'
-    assert core.fault.startswith('team stop: no effort command for 0.5')
-    assert core.fault.endswith('s (team_stop_timeout 0.5 s)')
+    # The silence it names is the latching write's (0.678 s in CI52: a loaded machine's cycle).
+    silence = f'{t_fault - t_last:.3f}'
+    assert core.fault == f'team stop: no effort command for {silence} s (team_stop_timeout 0.5 s)'
     for name, bus in two.buses.items():  # every servo of every robot torque off
         assert wait_until(lambda b=bus: all(x.table[24] == 0 for x in b.servos.values())), name
     for name in ('mmr1', 'mmr2'):
