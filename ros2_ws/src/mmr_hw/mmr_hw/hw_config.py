@@ -104,6 +104,13 @@ ROBOT_PARAMS: tuple[tuple[str, str, Any, str], ...] = (
     ('wheel_max_speed', 'float', 20.0, 'wheel speed setpoint clamp [rad/s] (200 rpm = 20.9)'),
     ('velocity_filter_omega_n', 'float', 30.0, 'wheel velocity filter bandwidth [rad/s]'),
     ('velocity_filter_zeta', 'float', 1.0, 'wheel velocity filter damping [-]'),
+    (
+        'odometry_prediction_max',
+        'float',
+        0.1,
+        'the odometry carried from its encoder sample to the present at the filtered twist, '
+        "the sample's age from the board clock, by at most this long [s]; 0: the last sample's",
+    ),
     ('initial_pose', 'list[float]', [0.0, 0.0, 0.0], 'start pose in world: x [m], y [m], yaw'),
     ('max_comm_errors', 'int', 5, 'consecutive Dynamixel comm failures before a fault [-]'),
 )
@@ -446,6 +453,7 @@ def _validate_robot(p: dict, label, sources: dict, control_rate: float) -> None:
     )
     need(len(p['initial_pose']) == 3, 'initial_pose', 'x, y, yaw')
     need(p['max_comm_errors'] >= 1, 'max_comm_errors', 'must be >= 1')
+    need(p['odometry_prediction_max'] >= 0, 'odometry_prediction_max', 'must be >= 0')
     need(
         p['team_stop_timeout'] == 0 or p['team_stop_timeout'] >= p['watchdog_timeout'],
         'team_stop_timeout',

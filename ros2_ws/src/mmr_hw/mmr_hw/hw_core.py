@@ -53,7 +53,9 @@ Behaviour (docs/hw.md §Safety):
   effort is the clamped torque either way.
 - **Odometry**: every telemetry of a board gives the wheel angles (encoder counts) and the
   filtered wheel speeds; :class:`~mmr_hw.wheel_core.DiffDriveOdometry` integrates the pose from
-  ``initial_pose``.
+  ``initial_pose``. The pose reported at ``now`` is carried forward from the telemetry's
+  encoder sample (its host time from the board clock, :class:`~mmr_hw.wheel_core.BoardClock`)
+  at the filtered twist, by at most ``odometry_prediction_max``.
 """
 
 from __future__ import annotations
@@ -78,7 +80,13 @@ from mmr_hw.errors import DynamixelCommError, HwError
 from mmr_hw.histogram import LatencyHistogram
 from mmr_hw.hw_config import HwConfig, RobotConfig
 from mmr_hw.transport import open_port
-from mmr_hw.wheel_core import DiffDriveOdometry, EncoderUnwrap, SecondOrderFilter, TorqueToSpeed
+from mmr_hw.wheel_core import (
+    BoardClock,
+    DiffDriveOdometry,
+    EncoderUnwrap,
+    SecondOrderFilter,
+    TorqueToSpeed,
+)
 from mmr_hw.xbee import DeframerStats
 
 if TYPE_CHECKING:  # pinocchio and the model load only when the object state is on
@@ -277,6 +285,10 @@ class _Robot:
         self.wheel_pos = np.zeros(2)
         self.wheel_vel = np.zeros(2)
         self.last_board_ms: int | None = None
+        self.board_time = 0.0  # the last telemetry's stamp, unwrapped [s, board clock]
+        self.clock = BoardClock(SENT_KEPT)
+        #: The last telemetry's encoder sample on the host clock [s] (None: not known yet).
+        self.sample_time: float | None = None
         self.last_telemetry: pl.Telemetry | None = None
         self.last_telemetry_time: float | None = None
         self.base_setpoint = np.zeros(2)
@@ -394,6 +406,7 @@ class _Robot:
         if self.last_board_ms is not None:
             dt = ((t.board_time_ms - self.last_board_ms) % (1 << 32)) / 1000.0
         self.last_board_ms = t.board_time_ms
+        self.board_time += dt
         for k in range(2):
             counts = self.unwrap[k].update(raw[k])
             self.wheel_pos[k] = self.wheel_dir[k] * counts * self.rad_per_count
@@ -404,11 +417,13 @@ class _Robot:
         sent = self.sent.pop(t.cmd_seq, None)  # the first telemetry that names the command
         if sent is not None:
             self.rtt.add(now - sent)
+            self.clock.add(sent, self.board_time, now)
+        self.sample_time = self.clock.host_time(self.board_time)
         if t.faults & pl.FAULT_UNDERVOLTAGE:
             raise BoardUndervoltage(
                 f'{self.name} base board: undervoltage, supply {t.supply_mv} mV'
             )
-        return OdometrySample(self.base_pose(), self.base_twist())
+        return OdometrySample(self.base_pose(now), self.base_twist())
 
     def read_arm(self) -> bool:
         """Bulk read of the arm; True when it answered. Raises HwError on a fault (a servo in
@@ -468,8 +483,17 @@ class _Robot:
         self.arm.broadcast_disable()
 
     # -- state -------------------------------------------------------------------------------
-    def base_pose(self) -> np.ndarray:
-        return np.array([self.odom.x, self.odom.y, self.odom.yaw])
+    def base_pose(self, now: float) -> np.ndarray:
+        """The platform's pose at ``now``: the dead reckoning of the last telemetry, carried
+        forward from its encoder sample at the filtered twist, by at most
+        ``odometry_prediction_max`` (the telemetry is tens of ms old when it is read: the
+        radio's two legs and the bus cycle; the sample's host time is from the board clock,
+        :class:`~mmr_hw.wheel_core.BoardClock`)."""
+        age = 0.0 if self.sample_time is None else now - self.sample_time
+        age = min(max(age, 0.0), self.p['odometry_prediction_max'])
+        if age == 0.0:
+            return np.array([self.odom.x, self.odom.y, self.odom.yaw])
+        return np.array(self.odom.predicted(*self.base_twist(), age))
 
     def base_twist(self) -> np.ndarray:
         return np.array(self.odom.twist(self.wheel_vel[0], self.wheel_vel[1]))
@@ -747,7 +771,7 @@ class HardwareCore:
                     q=q,
                     qd=qd,
                     effort=eff,
-                    base_pose=r.base_pose(),
+                    base_pose=r.base_pose(now),
                     base_twist=r.base_twist(),
                     odometry=odo[k],
                     stopped=r.stopped,
@@ -894,20 +918,20 @@ class HardwareCore:
             cycle_time_p99=self._cycle_hist.quantile(0.99),
             fault=self.fault,
             fault_robot=self.fault_robot,
-            object=self._object_status(),
+            object=self._object_status(now),
         )
 
-    def _object_status(self) -> ObjectStatus | None:
+    def _object_status(self, now: float) -> ObjectStatus | None:
         if self.fk is None or not self.robots or self.robots[0].last_arm is None:
             return None
         lead = self.robots[0]
         q, qd, _ = lead.joint_arrays()
-        ref = self.fk.estimate(lead.base_pose(), q, qd)
+        ref = self.fk.estimate(lead.base_pose(now), q, qd)
         gaps = {}
         for r, fk in zip(self.robots[1:], self.fk_check, strict=True):
             arrays = r.joint_arrays()
             if arrays is None:
                 continue
-            est = fk.estimate(r.base_pose(), arrays[0], arrays[1])
+            est = fk.estimate(r.base_pose(now), arrays[0], arrays[1])
             gaps[r.name] = float(np.linalg.norm(est.position - ref.position))
         return ObjectStatus(lead.name, tuple(self.cfg.grasps[0]), gaps)

@@ -29,6 +29,9 @@ def open_port(url: str, baudrate: int, timeout: float | None = 0.0) -> serial.Se
 
 #: The SDK's assumed USB-serial latency [ms] (its ``LATENCY_TIMER``, 16).
 SDK_LATENCY_MS = float(LATENCY_TIMER)
+#: A read of the Dynamixel port blocks this long at most for the bytes it asks for [s]
+#: (:class:`UrlPortHandler`): it returns as soon as they are in.
+READ_WAIT_S = 0.001
 
 
 class UrlPortHandler(PortHandler):
@@ -39,6 +42,13 @@ class UrlPortHandler(PortHandler):
     with the latency ``latency_ms`` (the hw parameter ``dynamixel_latency``; the SDK's 16 ms
     by default) instead of its module constant: an adapter at FTDI latency_timer=1 can detect
     a lost status packet sooner, an emulator on a busy host needs longer.
+
+    The port is opened with a read timeout of :data:`READ_WAIT_S`, not the SDK's 0: the SDK
+    waits for a status packet by calling ``readPort`` for the missing bytes until its packet
+    timeout, so with a non-blocking port each robot's bus thread spun a core for the whole of
+    every round trip (beside the twin, whose answers take a physics step, the hw node's bus
+    cycle overran its period; docs/hw.md). A blocking read returns once the bytes it asks for
+    are in, so the round trip is no longer, and the packet timeout is checked every 1 ms.
     """
 
     def __init__(self, port_name: str, latency_ms: float = SDK_LATENCY_MS) -> None:
@@ -52,7 +62,7 @@ class UrlPortHandler(PortHandler):
     def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK method name)
         if self.is_open:
             self.closePort()
-        self.ser = open_port(self.port_name, self.baudrate, timeout=0)
+        self.ser = open_port(self.port_name, self.baudrate, timeout=READ_WAIT_S)
         self.is_open = True
         self.ser.reset_input_buffer()
         self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0

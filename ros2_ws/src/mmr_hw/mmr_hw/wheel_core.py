@@ -1,9 +1,11 @@
 # Copyright 2026 mmr engineers. Licensed under the Apache License, Version 2.0.
 """Pure cores of the wheel side: encoder unwrapping, the second-order velocity filter, odometry
-integrated from encoder counts, and the torque → speed-setpoint mapping for the board's PI loop.
+integrated from encoder counts and carried forward to the present, the board's clock on the
+host's, and the torque → speed-setpoint mapping for the board's PI loop.
 """
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -128,12 +130,68 @@ class DiffDriveOdometry:
             self.yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
         self._last = (theta_right, theta_left)
 
+    def predicted(self, v: float, omega: float, dt: float) -> tuple[float, float, float]:
+        """The pose ``dt`` [s] after the last update at a constant twist ``v`` [m/s], ``omega``
+        [rad/s] (the exact arc, as :meth:`update`): the dead reckoning carried from its last
+        encoder sample to the present."""
+        ds, dyaw = v * dt, omega * dt
+        if abs(dyaw) > 1e-9:
+            ds *= math.sin(0.5 * dyaw) / (0.5 * dyaw)
+        mid = self.yaw + 0.5 * dyaw
+        yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
+        return self.x + ds * math.cos(mid), self.y + ds * math.sin(mid), yaw
+
     def twist(self, omega_right: float, omega_left: float) -> tuple[float, float]:
         """(v [m/s] along x, ω [rad/s] about z) of the platform from wheel speeds [rad/s]."""
         return (
             0.5 * self.r * (omega_right + omega_left),
             self.r * (omega_right - omega_left) / self.d,
         )
+
+
+class BoardClock:
+    """The board's clock on the host's, from the wheel commands' round trips.
+
+    A telemetry answering wheel command ``seq`` was stamped by the board (board time ``b``)
+    after the command left the host (host time ``s``) and before the host read it (``r``), so
+    the offset θ = host − board lies in [s − b, r − b] whatever the radio's latency on either
+    leg. The intersection of these intervals over the last ``window`` round trips is the
+    offset's bound; its midpoint is the estimate, off by at most half its width (a clock drift
+    of 50 ppm moves θ by 0.15 ms over a 64-sample window at 20 Hz: negligible). Nothing is
+    assumed of the radio: no symmetric legs, no latency figure.
+
+    Parameters
+    ----------
+    window : int
+        Round trips kept [-].
+    """
+
+    def __init__(self, window: int = 64) -> None:
+        if window < 1:
+            raise ConfigError(f'board clock: window={window} must be >= 1')
+        self._lo: deque[float] = deque(maxlen=window)
+        self._hi: deque[float] = deque(maxlen=window)
+
+    def add(self, sent: float, board: float, received: float) -> None:
+        """One round trip: the command's send and the answer's read [s, host clock], the
+        answer's stamp ``board`` [s, board clock]."""
+        self._lo.append(sent - board)
+        self._hi.append(received - board)
+
+    def offset(self) -> tuple[float, float] | None:
+        """(θ estimate, half the bound's width) [s], or None before the first round trip. A
+        bound that came out empty (a drifting or reset board clock) gives the midpoint of the
+        crossed ends and a width of 0."""
+        if not self._lo:
+            return None
+        lo, hi = max(self._lo), min(self._hi)
+        return 0.5 * (lo + hi), max(0.0, 0.5 * (hi - lo))
+
+    def host_time(self, board: float) -> float | None:
+        """Board time ``board`` [s] on the host clock [s], or None before the first round
+        trip."""
+        off = self.offset()
+        return None if off is None else board + off[0]
 
 
 class TorqueToSpeed:

@@ -105,6 +105,21 @@ def test_error_bits_and_lost_status(arm):
     assert bus.comm_errors == 2
 
 
+def test_waiting_for_a_status_packet_does_not_spin_the_cpu(arm):
+    """A lost status packet makes the bulk read wait its whole packet timeout (about 100 ms
+    here). The SDK's read loop with a non-blocking port spun the bus thread's core for all of
+    it (measured: CPU time about equal to the wall time); the port's reads now block."""
+    bus, emu, dev = arm
+    bus.read_state()
+    emu.drop_next(1)
+    wall, cpu = time.monotonic(), time.thread_time()
+    with pytest.raises(DynamixelCommError, match='servo 1'):
+        bus.read_state()
+    wall, cpu = time.monotonic() - wall, time.thread_time() - cpu
+    assert wall > 0.05  # it did wait for the packet timeout
+    assert cpu < 0.3 * wall, f'{cpu * 1000:.1f} ms of CPU in {wall * 1000:.1f} ms of waiting'
+
+
 def test_unplugged_port_raises_transport_error(arm):
     bus, emu, dev = arm
     dev.unplug()
