@@ -168,6 +168,11 @@ def test_a_short_silence_and_a_corrupted_burst_are_ridden_through(tmp_path, ros_
     # Carried: the object in the physics stayed on its reference (a dropped one falls 0.2 m).
     truth = metrics['twin']['truth']
     assert truth['position_max_m'] < 0.02, truth
+    # The hw node's estimate of the object (robot 1's kinematics on its odometry, carried
+    # from the encoder sample to the present) stayed on the physics through both faults
+    # (measured 1.8 mm; 3.6 mm without the carrying, which the core's test catches; the slow
+    # first 5 s of the trajectory hide it here, not the 23-28 mm of 12 s runs: docs/hw.md).
+    assert truth['estimate_gap_max_m'] < 0.01, truth
 
     def rtt(key):
         return [round(v[key] * 1e3, 1) for v in link['robots'].values()]
@@ -175,6 +180,7 @@ def test_a_short_silence_and_a_corrupted_burst_are_ridden_through(tmp_path, ros_
     print(
         f'\nsilence 0.2 s + {BURST} corrupted frames: object in the physics RMS '
         f'{truth["position_rms_m"] * 1e3:.2f} / max {truth["position_max_m"] * 1e3:.2f} mm, '
+        f'estimate gap max {truth["estimate_gap_max_m"] * 1e3:.2f} mm, '
         f'twin lag max {summary["lag_max_s"] * 1e3:.1f} ms; command age at the boards p50/p99 '
         f'{radio["command_age_p50_s"] * 1e3:.1f}/{radio["command_age_p99_s"] * 1e3:.1f} ms, '
         f'round trip p50/p99 {rtt("command_rtt_p50_s")}/{rtt("command_rtt_p99_s")} ms, '

@@ -303,6 +303,54 @@ def test_odometry_against_the_emulated_wheels(one):
     assert samples and np.allclose(samples[-1].pose, s.base_pose)
 
 
+def test_the_odometry_is_carried_from_its_encoder_sample_to_the_present(one):
+    """Telemetry with explicit times: a platform driving straight at a constant speed, its
+    board's clock 1000 s behind the host's, 12 ms on the way up and 18-28 ms on the way back
+    and in the host's buffer: the pose at the read is the truth at the read, not at the encoder
+    sample 18-28 ms earlier."""
+    from mmr_hw import payload as pl
+
+    r = one.core.robots[0]
+    offset, up = 1000.0, 0.012  # [s] host = board + offset; the command's way up
+    omega = 2.5  # [rad/s] both wheels
+    rad_per_count = 2 * math.pi / (400 * GEAR)
+    v = omega * r.p['wheel_radius']
+    u = np.array([math.cos(POSE0[2]), math.sin(POSE0[2])])
+    r.odom.x, r.odom.y, r.odom.yaw = POSE0  # the Rig's start-up telemetry moved nothing
+    r.odom._last, r.last_board_ms, r.sample_time = None, None, None
+    for f in r.filters:
+        f.x = None
+    t0 = None
+    for k in range(60):  # 3 s at 20 Hz
+        sent = offset + 0.05 * k
+        board_ms = round((sent + up - offset) * 1000)  # stamped on arrival
+        t0 = board_ms / 1000 if t0 is None else t0
+        counts = round(omega * (board_ms / 1000 - t0) / rad_per_count)
+        read = sent + up + 0.018 + 0.01 * (k % 2)  # down, then 0 or 10 ms in the host's buffer
+        r.sent = {k: sent}
+        r._on_telemetry(pl.Telemetry(k, k, board_ms, counts, counts, 12000, 0, 0, 0), read)
+    truth = np.array(POSE0[:2]) + v * (read - (offset + t0)) * u
+    carried = r.base_pose(read)
+    sample = np.array([r.odom.x, r.odom.y])
+    # The board's clock on the host's (the core counts board time from its first telemetry,
+    # t0): within the bound the round trips give (±15 ms here: 12 ms up and at least 18 ms
+    # down are not known apart), to the board's 1 ms stamps.
+    est, half = r.clock.offset()
+    clock_error = abs(est - (offset + t0))
+    assert clock_error <= half + 1e-3 and half < 0.02, (est, half)
+    # The sample is 28 ms old; the carried pose is off by the clock's error only.
+    assert np.linalg.norm(sample - truth) > v * 0.027
+    err = np.linalg.norm(carried[:2] - truth)
+    assert err < v * (clock_error + 1e-3) + 1e-4, (carried, truth, clock_error)
+    assert err < 0.2 * np.linalg.norm(sample - truth)
+    assert carried[2] == pytest.approx(POSE0[2], abs=1e-9)
+    # Never carried beyond odometry_prediction_max (a silent radio: the last sample's pose).
+    late = r.base_pose(read + 5.0)
+    assert np.linalg.norm(late[:2] - sample) == pytest.approx(
+        v * r.p['odometry_prediction_max'], rel=1e-3
+    )
+
+
 def test_team_fault_stops_every_robot(two):
     core = two.core
     two.cycles(0.5, TAU)
