@@ -41,14 +41,22 @@ from hypothesis.control import currently_in_test_context
 from mmr_bringup.graph import node_specs, scenario_path, write_run_files
 from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenarios
 from mmr_control.formation_config import FormationConfigError, FormationScenario
-from mmr_control.scenario import LAWS, MAX_ROBOTS, WRENCH_SOURCES, Scenario, ScenarioError
+from mmr_control.scenario import (
+    LAWS,
+    MAX_ROBOTS,
+    WRENCH_SOURCES,
+    Scenario,
+    ScenarioError,
+    read_scenario,
+)
 from mmr_sim.config import WorldConfig
 
 # Hypothesis keeps a cache of the code's constants in <cwd>/.hypothesis even without an example
 # database; out of the work tree (pytest would warn that it skips collecting it).
 set_hypothesis_home_dir(Path(tempfile.gettempdir()) / 'mmr-hypothesis')
 
-SHIPPED = {name: yaml.safe_load(p.read_text()) for name, p in shipped_scenarios().items()}
+#: What each shipped file says (a variant resolved against its base: the fuzz writes it elsewhere).
+SHIPPED = {name: read_scenario(p) for name, p in shipped_scenarios().items()}
 TRANSPORT = sorted(n for n, d in SHIPPED.items() if d.get('kind', 'transport') == 'transport')
 FORMATION = sorted(n for n, d in SHIPPED.items() if d.get('kind') == 'formation')
 

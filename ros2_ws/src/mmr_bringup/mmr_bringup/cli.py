@@ -71,6 +71,7 @@ from mmr_ros.node_main import (
     TEARDOWN_LIMIT_S,
     TEARDOWN_SIGNAL,
 )
+from mmr_sim.config import rt_priority_error
 
 __all__ = ['main', 'executable_path', 'write_metrics']
 
@@ -447,8 +448,9 @@ def run(args: argparse.Namespace) -> int:
             if not twin:
                 print(f'mmr run: {flag} is an option of --twin', file=sys.stderr)
                 return 2
-            if attr == 'twin_rt_priority' and not 0 <= v <= 99:
-                print(f'mmr run: {flag} {v}: 0 (none) or 1..99', file=sys.stderr)
+            bad = rt_priority_error(v) if attr == 'twin_rt_priority' else None
+            if bad is not None:
+                print(f'mmr run: {flag} {bad}', file=sys.stderr)
                 return 2
             twin_options += [flag.replace('--twin-', '--'), repr(v)]
     for spec in getattr(args, 'twin_fault', None) or []:

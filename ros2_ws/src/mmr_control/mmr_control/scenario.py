@@ -34,6 +34,7 @@ __all__ = [
     'ScenarioRobot',
     'ScenarioError',
     'load_gain_sets',
+    'read_scenario',
 ]
 
 #: Control laws the controller node implements (``controller`` parameter ``law``): the registry's.
@@ -148,20 +149,8 @@ class Scenario:
             If the file is missing or not YAML, or any key is missing, unknown or bad.
         """
         path = Path(path)
-        if not path.is_file():
-            raise ScenarioError(f'scenario file {path} does not exist')
-        try:
-            with open(path, encoding='utf-8') as f:
-                data = yaml.safe_load(f)
-        except yaml.YAMLError as exc:
-            # One line: where and what (the YAML error's own text spans several lines).
-            mark, problem = getattr(exc, 'problem_mark', None), getattr(exc, 'problem', None)
-            at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
-            raise ScenarioError(
-                f'{path}: not valid YAML{at}: {problem or str(exc).splitlines()[0]}'
-            ) from None
         return cls.from_dict(
-            data,
+            read_scenario(path),
             source=str(path),
             law=law,
             robots=robots,
@@ -503,6 +492,57 @@ def _check_internal_force(internal: dict, n: int, fail) -> None:
             )
     if not isinstance(internal.get('enabled', True), bool):
         raise fail(f'internal_force.enabled: expected true or false, got {internal["enabled"]!r}')
+
+
+def _read_yaml(path: Path) -> Any:
+    if not path.is_file():
+        raise ScenarioError(f'scenario file {path} does not exist')
+    try:
+        with open(path, encoding='utf-8') as f:
+            return yaml.safe_load(f)
+    except yaml.YAMLError as exc:
+        # One line: where and what (the YAML error's own text spans several lines).
+        mark, problem = getattr(exc, 'problem_mark', None), getattr(exc, 'problem', None)
+        at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
+        raise ScenarioError(
+            f'{path}: not valid YAML{at}: {problem or str(exc).splitlines()[0]}'
+        ) from None
+
+
+def read_scenario(path: str | Path) -> Any:
+    """What a scenario file says, not validated: its YAML, with a variant (``variant_of``)
+    resolved against its base (:func:`_variant`). Raises ScenarioError for a missing file, bad
+    YAML or a bad variant."""
+    path = Path(path)
+    data = _read_yaml(path)
+    if isinstance(data, Mapping) and 'variant_of' in data:
+        data = _variant(path, data)
+    return data
+
+
+def _variant(path: Path, data: Mapping[str, Any]) -> dict[str, Any]:
+    """A scenario written as ``variant_of: <name>``: the scenario ``<name>.yaml`` of the same
+    directory with the variant's top-level keys in place of its own (each key whole: a
+    variant's ``gains`` or ``trajectory`` replaces the base's). One level: the base is not a
+    variant itself."""
+    name = data['variant_of']
+    if not isinstance(name, str) or not name or '/' in name or name.endswith('.yaml'):
+        raise ScenarioError(
+            f'{path}: variant_of: the name of a scenario in the same directory (without '
+            f'.yaml), got {name!r}'
+        )
+    base_path = path.parent / f'{name}.yaml'
+    if not base_path.is_file():
+        raise ScenarioError(f'{path}: variant_of: no scenario {base_path}')
+    base = _read_yaml(base_path)
+    if not isinstance(base, Mapping):
+        raise ScenarioError(f'{base_path}: a scenario must be a YAML mapping')
+    if 'variant_of' in base:
+        raise ScenarioError(
+            f'{path}: variant_of: {name!r} is itself a variant (of {base["variant_of"]!r}); '
+            'name the scenario it varies'
+        )
+    return {**base, **{k: v for k, v in data.items() if k != 'variant_of'}}
 
 
 def load_gain_sets() -> dict[str, dict[str, dict[str, Any]]]:

@@ -213,3 +213,43 @@ def test_to_dict_round_trips_with_overrides_baked_in():
     assert back.law == 'computed_torque' and back.duration == 4.0
     assert back.robots == s.robots and back.gains == s.gains
     assert back.to_dict() == s.to_dict()
+
+
+def test_a_variant_replaces_whole_keys_of_its_base(tmp_path):
+    base = copy.deepcopy(BASE)
+    (tmp_path / 'base.yaml').write_text(yaml.safe_dump(base))
+    (tmp_path / 'fast.yaml').write_text(
+        yaml.safe_dump(
+            {
+                'variant_of': 'base',
+                'name': 'fast',
+                'control_period': 0.01,
+                'trajectory': {**base['trajectory'], 'duration': 5.0},
+            }
+        )
+    )
+    v, b = Scenario.load(tmp_path / 'fast.yaml'), Scenario.load(tmp_path / 'base.yaml')
+    assert v.name == 'fast' and v.control_period == 0.01 and b.control_period == 0.005
+    assert v.trajectory_config['duration'] == 5.0 != b.trajectory_config['duration']
+    assert v.robots == b.robots and v.gains == b.gains and v.duration == b.duration
+    # What a run writes (scenario.yaml) is whole: it loads without its base.
+    assert Scenario.from_dict(v.to_dict()).to_dict() == v.to_dict()
+    for body, match in [
+        ({'variant_of': 'nope'}, r'variant_of: no scenario .*nope\.yaml'),
+        ({'variant_of': 'base.yaml'}, 'the name of a scenario in the same directory'),
+        ({'variant_of': '../base'}, 'the name of a scenario in the same directory'),
+        ({'variant_of': 'fast'}, "'fast' is itself a variant"),
+        ({'variant_of': 'base', 'nonsense': 1}, r"unknown key\(s\) \['nonsense'\]"),
+    ]:
+        (tmp_path / 'bad.yaml').write_text(yaml.safe_dump(body))
+        with pytest.raises(ScenarioError, match=match):
+            Scenario.load(tmp_path / 'bad.yaml')
+
+
+def test_the_lab_variants_are_their_experiments_at_15_ms():
+    by_name = {p.stem: p for p in SCENARIOS}
+    for name in ('ch4_exp', 'ch5_exp', 'ch6_exp1', 'ch6_exp2', 'ch7_exp'):
+        lab, exp = Scenario.load(by_name[f'{name}_lab']), Scenario.load(by_name[name])
+        assert lab.control_period == 0.015 and lab.gains != exp.gains
+        assert lab.trajectory_config == exp.trajectory_config and lab.robots == exp.robots
+        assert lab.internal_force == exp.internal_force and lab.duration == exp.duration

@@ -362,3 +362,10 @@ def _vec(v: Any, n: int | None, key: str) -> tuple[float, ...]:
     if n is not None and len(v) != n:
         raise ValueError(f'{key}: expected {n} numbers, got {len(v)}')
     return tuple(_float(x, f'{key}[{i}]') for i, x in enumerate(v))
+
+
+def rt_priority_error(value: int) -> str | None:
+    """What is wrong with a real-time priority for the lab twin (``mmr twin --rt-priority``,
+    ``mmr run --twin-rt-priority``), or None: 0 (a nice only) or a SCHED_RR priority 1..99.
+    Here, not in :mod:`mmr_sim.twin`, so that ``mmr run`` checks it without PyBullet."""
+    return None if 0 <= value <= 99 else f'{value}: 0 (none) or 1..99'

@@ -51,7 +51,7 @@ from mmr_hw.emulators.mx64_bus import MX64Bus
 from mmr_hw.emulators.pty_device import Pty
 from mmr_hw.emulators.radio_link import RadioLink
 from mmr_hw.hw_config import HwConfig, load_config_file, resolve
-from mmr_sim.config import WorldConfig
+from mmr_sim.config import WorldConfig, rt_priority_error
 from mmr_sim.world import SimWorld
 
 #: The supply at which the wheel motor's stall torque and no-load speed hold [V].
@@ -605,8 +605,8 @@ def main(argv=None) -> int:
         'servo_overload@T:ROBOT:ID, supply@T:MV, corrupt@T:N (repeatable)',
     )
     args = ap.parse_args(argv)
-    if not 0 <= args.rt_priority <= 99:
-        ap.error(f'--rt-priority {args.rt_priority}: 0 (none) or 1..99')
+    if (bad := rt_priority_error(args.rt_priority)) is not None:
+        ap.error(f'--rt-priority {bad}')
     try:
         d = yaml.safe_load(Path(args.world).read_text(encoding='utf-8'))
         # The twin has no control period of its own: its devices act on every physics step.

@@ -264,23 +264,25 @@ class BaseRadio:
             if pkt.get_frame_type_value() != xbee.TRANSMIT_REQUEST:
                 continue
             if self.link is None:
-                out += self._deliver(pkt, now)
+                out += self._deliver(pkt, now)[0]
             else:
                 self.link.send(now, len(pkt.rf_data or b''), ('up', pkt, now))
         return bytes(out)
 
-    def _deliver(self, pkt, now: float) -> bytes:
+    def _deliver(self, pkt, now: float) -> tuple[bytes, bool]:
         """A Transmit Request at its board: its Transmit Status and the frames of the board's
-        replies (through the air when there is a link)."""
+        replies (through the air when there is a link), and whether the board took a wheel
+        command from it."""
         board = self.boards.get(xbee.addr64_int(pkt.x64bit_dest_addr))
         if board is None:
-            return b''
+            return b'', False
         out = bytearray()
         if pkt.frame_id:
             out += xbee.transmit_status(pkt.frame_id, board.source16, self.escaped)
+        n = len(board.commands)
         for reply in board.receive(bytes(pkt.rf_data or b'')):
             out += self._reply(board, reply, now)
-        return bytes(out)
+        return bytes(out), len(board.commands) > n
 
     def _reply(self, board: Board, data: bytes, now: float) -> bytes:
         if self.link is None:
@@ -298,10 +300,9 @@ class BaseRadio:
             if self.gone:
                 continue
             if item[0] == 'up':
-                board = self.boards.get(xbee.addr64_int(item[1].x64bit_dest_addr))
-                n = len(board.commands) if board is not None else 0
-                out += self._deliver(item[1], now)
-                if board is not None and len(board.commands) > n:
+                frames, wheels = self._deliver(item[1], now)
+                out += frames
+                if wheels:
                     self.command_ages.append(now - item[2])
             else:
                 out += self._frame(item[1], item[2])
