@@ -74,6 +74,10 @@ _WORLD_OWNED = ('params', 'robots', 'object', 'control_period')
 DEFAULT_CONTROL_PERIOD = 0.005
 #: Most robots of a team (a ring's ``count``, ``--robots``, an explicit list).
 MAX_ROBOTS = 16
+#: Longest trajectory a scenario may give [s] (an hour of carrying). The start check
+#: (mmr_control.feasibility, 0.05 s steps, every start tried) walks the whole of it before
+#: anything starts: at 3.2e7 s (a test's mutation of 32 s by 1e6) it ran for hours.
+MAX_TRAJECTORY_DURATION = 3600.0
 
 
 class ScenarioError(ValueError):
@@ -212,6 +216,11 @@ class Scenario:
             traj = trajectory_from_config(dict(data['trajectory']))
         except (ValueError, TypeError) as exc:
             raise fail(str(exc)) from None
+        if traj.duration > MAX_TRAJECTORY_DURATION:
+            raise fail(
+                f'trajectory.duration: {traj.duration:g} s, longer than the '
+                f'{MAX_TRAJECTORY_DURATION:g} s a scenario may give'
+            )
         workspace = _mapping(data.get('workspace'), 'workspace', fail)
         for axis, bounds in workspace.items():
             if axis not in ('x', 'y', 'z'):

@@ -152,6 +152,12 @@ def _bad(**changes):
         (_bad(divergence={'pos': 1.0}), {}, r"divergence: unknown key\(s\) \['pos'\]"),
         (_bad(divergence=[0.3]), {}, 'divergence: expected a mapping'),
         (_bad(control_period=0), {}, 'control_period: must be a positive number'),
+        # A trajectory of 3.2e7 s: the start check walked it for hours (the fuzz found it).
+        (
+            _bad(trajectory={**BASE['trajectory'], 'duration': 3.2e7}),
+            {},
+            'trajectory.duration: 3.2e[+]?07 s, longer than the 3600 s',
+        ),
         (
             _bad(control_period={'vdc': 0.005, 'smc': 0.002}),
             {},
