@@ -76,7 +76,7 @@ DEFAULT_CONTROL_PERIOD = 0.005
 MAX_ROBOTS = 16
 #: Longest trajectory a scenario may give [s] (an hour of carrying). The start check
 #: (mmr_control.feasibility, 0.05 s steps, every start tried) walks the whole of it before
-#: anything starts: at 3.2e7 s (a test's mutation of 32 s by 1e6) it ran for hours.
+#: anything starts: a trajectory duration fuzzed by x1e6 kept it busy for over 15 min (killed).
 MAX_TRAJECTORY_DURATION = 3600.0
 
 
@@ -212,15 +212,19 @@ class Scenario:
                     _finite(v) or (isinstance(v, list) and all(map(_finite, v)))
                 ):
                     raise fail(f'trajectory.{k}: expected a number or a list of numbers, got {v!r}')
+        if isinstance(data['trajectory'], Mapping):
+            # Before the trajectory is built: the velocity type integrates its whole duration
+            # (at 1.2e7 s it asked numpy for 89 GiB, the fuzz found it).
+            length = data['trajectory'].get('duration')
+            if _finite(length) and length > MAX_TRAJECTORY_DURATION:
+                raise fail(
+                    f'trajectory.duration: {length:g} s, longer than the '
+                    f'{MAX_TRAJECTORY_DURATION:g} s a scenario may give'
+                )
         try:
             traj = trajectory_from_config(dict(data['trajectory']))
         except (ValueError, TypeError) as exc:
             raise fail(str(exc)) from None
-        if traj.duration > MAX_TRAJECTORY_DURATION:
-            raise fail(
-                f'trajectory.duration: {traj.duration:g} s, longer than the '
-                f'{MAX_TRAJECTORY_DURATION:g} s a scenario may give'
-            )
         workspace = _mapping(data.get('workspace'), 'workspace', fail)
         for axis, bounds in workspace.items():
             if axis not in ('x', 'y', 'z'):

@@ -152,11 +152,17 @@ def _bad(**changes):
         (_bad(divergence={'pos': 1.0}), {}, r"divergence: unknown key\(s\) \['pos'\]"),
         (_bad(divergence=[0.3]), {}, 'divergence: expected a mapping'),
         (_bad(control_period=0), {}, 'control_period: must be a positive number'),
-        # A trajectory of 3.2e7 s: the start check walked it for hours (the fuzz found it).
+        # A trajectory of 3.2e7 s: the start check would walk it for days (the fuzz found one).
         (
             _bad(trajectory={**BASE['trajectory'], 'duration': 3.2e7}),
             {},
             'trajectory.duration: 3.2e[+]?07 s, longer than the 3600 s',
+        ),
+        # The velocity type integrates its duration when built: refused before (89 GiB asked).
+        (
+            _bad(trajectory={'type': 'velocity_ch7', 'start': [2, 0.5, 1, 0], 'duration': 1.2e7}),
+            {},
+            'trajectory.duration: 1.2e[+]?07 s, longer than the 3600 s',
         ),
         (
             _bad(control_period={'vdc': 0.005, 'smc': 0.002}),
