@@ -322,6 +322,25 @@ def test_a_cut_file_through_scenario_kind(tmp_path):
         _refuse_or_run('name: [ch4_sim\n', tmp_path)
 
 
+def test_the_kind_of_a_variant_is_its_base_s(tmp_path):
+    """scenario_kind read only the variant's own keys: a variant of a formation scenario (no
+    ``kind`` of its own) was taken for a transport one; and the formation loader did not resolve
+    ``variant_of`` (refused as an unknown key)."""
+    base = FORMATION[0]
+    (tmp_path / f'{base}.yaml').write_text(yaml.safe_dump(SHIPPED[base]), encoding='utf-8')
+    variant = tmp_path / 'variant.yaml'
+    variant.write_text(yaml.safe_dump({'variant_of': base, 'name': 'variant'}), encoding='utf-8')
+    assert scenario_kind(tmp_path / f'{base}.yaml') == 'formation'
+    assert scenario_kind(variant) == 'formation'
+    loaded = load_scenario(variant, duration=None)
+    assert isinstance(loaded, FormationScenario)
+    assert loaded.name == 'variant'
+    assert loaded.to_dict() == {
+        **FormationScenario.load(tmp_path / f'{base}.yaml').to_dict(),
+        'name': 'variant',
+    }
+
+
 # -- the bugs the property found, each as a plain example ----------------------------------------
 # (each crashed, was accepted and then refused by the sim or a node, or was refused with a message
 # naming nothing; the last few of each kind were found reading the loaders while fixing them)

@@ -14,8 +14,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mmr_description import resource_directory
 
 __all__ = [
@@ -43,28 +41,20 @@ def shipped_scenarios() -> dict[str, Path]:
     return {p.stem: p for p in sorted(scenario_directory().glob('*.yaml'))}
 
 
-def _read(path: Path) -> Any:
-    """The YAML of a scenario file; a file that is not YAML is one ValueError line naming it
-    (the loaders then say the same, with the key)."""
-    try:
-        with open(path, encoding='utf-8') as f:
-            return yaml.safe_load(f)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
-        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-        raise ValueError(f'{path}: not valid YAML{at}: {problem}') from None
-
-
 def scenario_kind(path: str | Path) -> str:
-    """The ``kind`` of a scenario file (``transport`` when it has none).
+    """The ``kind`` of a scenario file (``transport`` when it has none); a variant's
+    (``variant_of``) is its base's unless it gives its own.
 
     Raises
     ------
     ValueError
-        A kind that is not one of :data:`KINDS` (the message names the file).
+        A kind that is not one of :data:`KINDS` (the message names the file); a missing file,
+        one that is not YAML or a bad variant (:func:`mmr_control.scenario.read_scenario`'s
+        ScenarioError, one line naming the file).
     """
-    data = _read(Path(path))
+    from mmr_control.scenario import read_scenario
+
+    data = read_scenario(path)
     kind = data.get('kind', 'transport') if isinstance(data, dict) else 'transport'
     if kind not in KINDS:
         raise ValueError(f'{path}: kind {kind!r} is not one of {", ".join(KINDS)}')

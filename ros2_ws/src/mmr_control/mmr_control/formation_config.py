@@ -37,8 +37,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from mmr_control.formation import (
     FormationGains,
     FormationRanges,
@@ -46,16 +44,9 @@ from mmr_control.formation import (
     RangeSchedule,
 )
 from mmr_control.platform_vdc import PlatformGains
+from mmr_control.scenario import ScenarioError, read_scenario
 
 __all__ = ['FollowerConfig', 'FormationScenario', 'FormationConfigError']
-
-
-def _yaml_where(exc: yaml.YAMLError) -> str:
-    """Where a YAML error is, on one line: `` at line L, column C: problem``."""
-    mark = getattr(exc, 'problem_mark', None)
-    problem = getattr(exc, 'problem', None)
-    at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
-    return f'{at}: {problem}' if problem else at
 
 
 class FormationConfigError(ValueError):
@@ -377,10 +368,10 @@ class FormationScenario:
         if not p.is_file():
             raise FormationConfigError(f'no scenario file {str(p)!r}')
         try:
-            with open(p, encoding='utf-8') as fh:
-                d = yaml.safe_load(fh)
-        except yaml.YAMLError as exc:
-            raise FormationConfigError(f'{p}: not valid YAML{_yaml_where(exc)}') from None
+            # The transport scenarios' reader: the same YAML errors, a variant resolved.
+            d = read_scenario(p)
+        except ScenarioError as e:
+            raise FormationConfigError(str(e)) from None
         if not isinstance(d, dict):
             raise FormationConfigError(f'{p}: a scenario must be a YAML mapping, got {d!r}')
         return cls.from_dict(d, str(p))

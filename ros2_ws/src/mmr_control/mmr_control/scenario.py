@@ -212,7 +212,6 @@ class Scenario:
                     _finite(v) or (isinstance(v, list) and all(map(_finite, v)))
                 ):
                     raise fail(f'trajectory.{k}: expected a number or a list of numbers, got {v!r}')
-        if isinstance(data['trajectory'], Mapping):
             # Before the trajectory is built: the velocity type integrates its whole duration
             # (at 1.2e7 s it asked numpy for 89 GiB, the fuzz found it).
             length = data['trajectory'].get('duration')
