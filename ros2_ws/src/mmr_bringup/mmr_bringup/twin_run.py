@@ -220,21 +220,46 @@ def truth_errors(bag: Path, record_file: Path, settle: float = 2.0) -> dict | No
             p, q = m.pose.position, m.pose.orientation
             t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
             series[conn.topic].append((t, p.x, p.y, p.z, q.x, q.y, q.z, q.w))
-    ref = np.array(series['/object/reference'])
-    if not len(ref):
+    return truth_against(
+        wall,
+        pos,
+        quat,
+        np.array(series['/object/reference']),
+        np.array(series['/object/state']),
+        settle,
+    )
+
+
+def truth_against(wall, pos, quat, ref, est, settle: float = 2.0) -> dict | None:
+    """The figures of :func:`truth_errors` from arrays: the twin's record (``wall`` (K,) [s],
+    ``pos`` (K, 3) [m], ``quat`` (K, 4) x, y, z, w), the references and the estimates as rows
+    ``(stamp, x, y, z, qx, qy, qz, qw)``. The record (about 90 Hz) is interpolated linearly to
+    each stamp, the orientation as the normalised blend of the two quaternions about it (the
+    nearest sample instead was off by up to half a record period of motion: 1 mm at 0.2 m/s).
+    None without data."""
+    import numpy as np
+
+    wall, pos, quat = np.asarray(wall, float), np.asarray(pos, float), np.asarray(quat, float)
+    ref, est = np.asarray(ref, float).reshape(-1, 8), np.asarray(est, float).reshape(-1, 8)
+    if len(wall) < 2 or len(pos) != len(wall) or len(quat) != len(wall) or not len(ref):
         return None
 
-    def nearest(t):
-        """Index of the record sample nearest each of the stamps ``t`` (within its span)."""
+    def at(t):
+        """The record's object position and orientation at the stamps ``t`` (within its span)."""
         k = np.clip(np.searchsorted(wall, t), 1, len(wall) - 1)
-        return np.where(t - wall[k - 1] < wall[k] - t, k - 1, k)
+        w = ((t - wall[k - 1]) / np.maximum(wall[k] - wall[k - 1], 1e-9))[:, None]
+        p = (1.0 - w) * pos[k - 1] + w * pos[k]
+        q0, q1 = quat[k - 1], quat[k]
+        q1 = np.where(np.sum(q0 * q1, axis=1, keepdims=True) < 0.0, -q1, q1)  # the short way
+        q = (1.0 - w) * q0 + w * q1
+        return p, q / np.linalg.norm(q, axis=1, keepdims=True)
 
     ref = ref[(ref[:, 0] >= max(wall[0], ref[:, 0].min() + settle)) & (ref[:, 0] <= wall[-1])]
     if not len(ref):
         return None
-    near = nearest(ref[:, 0])
-    e = np.linalg.norm(pos[near] - ref[:, 1:4], axis=1)
-    dots = np.abs(np.sum(quat[near] * ref[:, 4:8], axis=1)).clip(0.0, 1.0)
+    p, q = at(ref[:, 0])
+    e = np.linalg.norm(p - ref[:, 1:4], axis=1)
+    dots = np.abs(np.sum(q * ref[:, 4:8], axis=1)).clip(0.0, 1.0)
     ang = 2.0 * np.arccos(dots)
     out = {
         'position_rms_m': float(np.sqrt(np.mean(e**2))),
@@ -243,10 +268,8 @@ def truth_errors(bag: Path, record_file: Path, settle: float = 2.0) -> dict | No
         'samples': len(ref),
         'settle_s': settle,
     }
-    est = np.array(series['/object/state'])
+    est = est[(est[:, 0] >= wall[0]) & (est[:, 0] <= wall[-1])]
     if len(est):
-        est = est[(est[:, 0] >= wall[0]) & (est[:, 0] <= wall[-1])]
-    if len(est):
-        near = nearest(est[:, 0])
-        out['estimate_gap_max_m'] = float(np.max(np.linalg.norm(pos[near] - est[:, 1:4], axis=1)))
+        gap = np.linalg.norm(at(est[:, 0])[0] - est[:, 1:4], axis=1)
+        out['estimate_gap_max_m'] = float(np.max(gap))
     return out
