@@ -139,16 +139,18 @@ def pytest_runtest_teardown(item, nextitem):
 # pytest-xdist: groups and order ---------------------------------------------------------------
 
 #: Files run as one work unit: those that share a session run (``ch4_vdc_run``), so the run is
-#: made once, and the hw node's (``lab_hw``), so that no hw node runs beside the lab twin: the
-#: twin's SCHED_RR preempts every normal process, and a hw node missing its guardian's 0.5 s
-#: heartbeat is killed (CI, 2026-12-24: one was, in its start-up, with the twin tests probably
-#: on the other worker).
+#: made once, and the real-time ones (``real_time``): the hw node's, so that no hw node runs
+#: beside the lab twin (the twin's SCHED_RR preempts every normal process, and a hw node missing
+#: its guardian's 0.5 s heartbeat is killed: CI, 2026-12-24, one was, in its start-up, with the
+#: twin tests probably on the other worker), and the run whose control loop is SCHED_RR itself,
+#: so that it and the twin never take each other's cores.
 SHARED_RUNS = {
     'tests/test_closed_loop.py': 'ch4_vdc_run',
     'tests/test_force_observer_system.py': 'ch4_vdc_run',
-    'tests/test_hw_node.py': 'lab_hw',
-    'tests/test_hw_system.py': 'lab_hw',
-    'tests/test_twin_system.py': 'lab_hw',
+    'tests/test_hw_node.py': 'real_time',
+    'tests/test_hw_system.py': 'real_time',
+    'tests/test_twin_system.py': 'real_time',
+    'tests/test_realtime_run.py': 'real_time',
 }
 #: The work units that take longest, longest first (``--durations`` of a full ``make test``):
 #: handed out first; everything else follows, files with system tests before the others.
@@ -157,7 +159,7 @@ LONGEST_FIRST = [
     'tests/test_laws_system.py',
     'tests/test_sliding_mode_system.py',
     'tests/test_formation_system.py',
-    'lab_hw',
+    'real_time',
     'tests/test_run_stop.py',
 ]
 

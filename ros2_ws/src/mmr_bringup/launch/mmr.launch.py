@@ -3,7 +3,7 @@
 
     ros2 launch mmr_bringup mmr.launch.py scenario:=ch4_sim [law:=computed_torque] \\
         [robots:=3] [duration:=10] [out:=runs/x] [backend:=sim|hw] [hw_config:=hw.yaml] \\
-        [realtime:=false] [gui:=false] [record:=true]
+        [realtime:=false] [rt_priority:=5] [gui:=false] [record:=true]
 
 The node list and every node's parameters come from ``mmr_bringup.graph.node_specs`` (the
 function ``mmr run`` uses): the scenario is resolved once into ``<out>/params.yaml`` (and the
@@ -41,6 +41,12 @@ ARGUMENTS = (
     ('backend', 'sim', 'sim | hw'),
     ('hw_config', '', 'hardware YAML for backend:=hw (docs/hw.md)'),
     ('realtime', 'false', 'pace the sim by the wall clock'),
+    (
+        'rt_priority',
+        '',
+        'SCHED_RR priority 1..99 of the control loop (sim, coordinator, controllers, hw node) '
+        'where the user may, 0 for none (empty: 5 with realtime:=true on the sim, else 0)',
+    ),
     ('gui', 'false', 'PyBullet GUI'),
     ('record', 'true', 'record every mmr topic with ros2 bag'),
 )
@@ -64,9 +70,16 @@ def _on_exit(event, _context):
 
 
 def _graph(context):
-    from mmr_bringup.graph import node_specs, scenario_path, write_run_files
+    from mmr_bringup.graph import (
+        OBSERVERS,
+        loop_priority,
+        node_specs,
+        scenario_path,
+        write_run_files,
+    )
     from mmr_bringup.recorder import ros2_bag_record_command
     from mmr_control.scenario import Scenario
+    from mmr_ros.node_main import RT_PRIORITY_ENV
 
     arg = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
     scenario = Scenario.load(
@@ -78,6 +91,8 @@ def _graph(context):
     stamp = datetime.now().strftime('%Y%m%d-%H%M%S')
     out = Path(arg['out'] or f'runs/{scenario.name}-{scenario.law}-{stamp}')
     backend = arg['backend']
+    asked = int(arg['rt_priority']) if arg['rt_priority'].strip() else None
+    rt_priority = loop_priority(_flag(arg['realtime']), backend, asked)
     out.mkdir(parents=True, exist_ok=True)
     specs, params_file = write_run_files(
         scenario,
@@ -102,6 +117,12 @@ def _graph(context):
             namespace=s.namespace,
             parameters=[str(params_file.resolve())],
             output='screen',
+            # The control loop's nodes take the real-time class themselves (mmr_ros.node_main).
+            additional_env=(
+                {RT_PRIORITY_ENV: str(rt_priority)}
+                if rt_priority and s.executable not in OBSERVERS
+                else None
+            ),
         )
         actions.append(node)
         actions.append(RegisterEventHandler(OnProcessExit(target_action=node, on_exit=_on_exit)))

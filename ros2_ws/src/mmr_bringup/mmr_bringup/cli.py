@@ -3,8 +3,9 @@
 
     mmr list
     mmr run SCENARIO [--law L] [--robots N] [--duration S] [--out DIR] [--backend sim|hw]
-                     [--hw-config FILE] [--wrench-source measured|observer] [--realtime] [--gui]
-                     [--truth-frames] [--no-record] [--report] [--live] [--live-port N]
+                     [--hw-config FILE] [--wrench-source measured|observer] [--realtime]
+                     [--rt-priority P] [--gui] [--truth-frames] [--no-record] [--report]
+                     [--live] [--live-port N]
     mmr report DIR_OR_BAG... [--out OUT]
     mmr param dump NODE | mmr param set NODE NAME VALUE   [--domain-id N]
     mmr estop [--domain-id N]        # the emergency stop without ros2cli (docs/safety.md)
@@ -48,8 +49,11 @@ from typing import Any
 from mmr_bringup.formation_report import FORMATION_METRIC_KEYS, formation_summary
 from mmr_bringup.graph import (
     BACKENDS,
+    OBSERVERS,
+    RT_PRIORITY,
     STARTUP_TIMEOUT,
     NodeSpec,
+    loop_priority,
     node_specs,
     scenario_path,
     write_run_files,
@@ -66,6 +70,7 @@ from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.estop import ESTOP_FAULT
 from mmr_ros.node_main import (
     PARENT_ENV,
+    RT_PRIORITY_ENV,
     STACKS_SIGNAL,
     TEARDOWN_EXIT_CODE,
     TEARDOWN_LIMIT_S,
@@ -120,9 +125,18 @@ class _Graph:
     """The child processes of one run; stops all of them, whatever happens."""
 
     def __init__(
-        self, specs: list[NodeSpec], params_file: Path, env: dict, logs: Path, layout=None
+        self,
+        specs: list[NodeSpec],
+        params_file: Path,
+        env: dict,
+        logs: Path,
+        layout=None,
+        rt_priority: int = 0,
     ):
         self.procs: list[tuple[NodeSpec, subprocess.Popen, Path]] = []
+        # The control loop's nodes take the real-time class themselves (mmr_ros.node_main),
+        # before their DDS threads start; the observers do not.
+        loop_env = {**env, RT_PRIORITY_ENV: str(rt_priority)} if rt_priority else env
         logs.mkdir(parents=True, exist_ok=True)
         try:
             for spec in specs:
@@ -133,7 +147,7 @@ class _Graph:
                     prefix = [] if layout is None else layout.prefix(spec.label())
                     proc = subprocess.Popen(
                         [*prefix, str(exe), *spec.ros_args(params_file.resolve())],
-                        env=env,
+                        env=env if spec.executable in OBSERVERS else loop_env,
                         stdout=fh,
                         stderr=subprocess.STDOUT,
                         stdin=subprocess.DEVNULL,
@@ -464,6 +478,11 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    try:
+        rt_priority = loop_priority(args.realtime, args.backend, getattr(args, 'rt_priority', None))
+    except ValueError as exc:
+        print(f'mmr run: --rt-priority {exc}', file=sys.stderr)
+        return 2
     env = _run_env(args.domain_id)
     layout = None
     if getattr(args, 'hosts', None):
@@ -539,6 +558,11 @@ def run(args: argparse.Namespace) -> int:
         f'mmr run: {scenario.name} {what}, {scenario.duration:g} s, backend {args.backend}, '
         f'ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}\n         output: {out}'
     )
+    if rt_priority:
+        print(
+            f'         control loop: SCHED_RR priority {rt_priority} where this user may '
+            '(--rt-priority; 0: none; each node logs what it got)'
+        )
     if live is not None:
         url = f'ws://127.0.0.1:{live}' if live else f'a free port (see {out}/logs/live_view.log)'
         print(f'         live view: {url} (Foxglove layout docs/foxglove/mmr.json)')
@@ -586,7 +610,7 @@ def run(args: argparse.Namespace) -> int:
                 twin_options,
             )
             twin_proc.wait_ready()
-        graph = _Graph(specs, params_file, env, out / 'logs', layout)
+        graph = _Graph(specs, params_file, env, out / 'logs', layout, rt_priority)
         while not interrupted:
             time.sleep(0.05)
             if (
@@ -738,6 +762,7 @@ def run(args: argparse.Namespace) -> int:
                     'scenario': scenario.name,
                     'law': scenario.law,
                     'robots': len(scenario.robots),
+                    'rt_priority': rt_priority,
                     'exit_codes': codes,
                     **({'twin': twin_summary} if twin else {}),
                 }
@@ -931,6 +956,14 @@ def main(argv: list[str] | None = None) -> int:
         "(default: the scenario's; docs/observer.md)",
     )
     p_run.add_argument('--realtime', action='store_true', help='pace the sim by the wall clock')
+    p_run.add_argument(
+        '--rt-priority',
+        type=int,
+        metavar='P',
+        help='SCHED_RR priority 1..99 of the control loop (sim, coordinator, controllers, hw '
+        f'node) where this user may, 0 for none (default: {RT_PRIORITY} with --realtime, 0 on '
+        '--backend hw; docs/sim.md)',
+    )
     p_run.add_argument('--gui', action='store_true', help='PyBullet GUI (needs a display)')
     p_run.add_argument(
         '--truth-frames',

@@ -52,6 +52,32 @@ TEAM_STOP_LOCKSTEP_MISSES = 4
 TEAM_STOP_REALTIME_S = 0.5
 
 
+#: The SCHED_RR priority the control loop's nodes (sim, coordinator, controllers) take in a
+#: real-time sim run (``mmr run --rt-priority``, the launch file's ``rt_priority``; the nodes
+#: take it themselves: mmr_ros.node_main.take_rt_priority), below the lab twin's
+#: (mmr_sim.twin.RT_PRIORITY). Measured on this 2-core machine (docs/sim.md "Real time"):
+#: ch4_exp_lab at 15 ms in real time, recorded, failed 4 of 7 runs at normal priority (its
+#: commands missed 8-11 of the first 42 periods, or its periods began over 15 ms late), and ran
+#: through 6 of 6 at this one.
+RT_PRIORITY = 5
+#: The nodes that watch the control loop and are not in it: they stay at normal priority.
+OBSERVERS = ('recorder', 'live_view', 'state_publisher')
+
+
+def loop_priority(realtime: bool, backend: str, asked: int | None = None) -> int:
+    """The SCHED_RR priority of a run's control loop: ``asked`` (0..99), else
+    :data:`RT_PRIORITY` in real time against the sim, else 0 (lockstep needs none; on the hw
+    backend the lab twin shares this machine's two cores with the graph: with the loop at
+    priority 5 beside it, the twin fell 121 ms behind and failed the run). Raises ValueError."""
+    if asked is None:
+        return RT_PRIORITY if realtime and backend == 'sim' else 0
+    if isinstance(asked, bool) or not isinstance(asked, int) or not 0 <= asked <= 99:
+        raise ValueError(f'{asked!r}: 0 (none) or 1..99')
+    if asked and not (realtime or backend == 'hw'):
+        raise ValueError('is for a run in real time (--realtime, or --backend hw)')
+    return asked
+
+
 @dataclass(frozen=True)
 class NodeSpec:
     """One node of the graph: ``ros2 run <package> <executable> --ros-args ...``."""

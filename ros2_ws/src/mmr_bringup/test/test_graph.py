@@ -437,3 +437,17 @@ def test_a_twin_fault_the_twin_cannot_parse_fails_the_run_before_the_graph(
     assert code == 1, err
     assert 'the twin exited with code 2' in err and "--fault 'brownout@1:2'" in err, err
     assert sorted(p.name for p in (out / 'logs').iterdir()) == ['twin.log']
+
+
+def test_the_control_loop_is_real_time_by_default_only_in_real_time_against_the_sim():
+    from mmr_bringup.graph import RT_PRIORITY, loop_priority
+
+    assert loop_priority(True, 'sim') == RT_PRIORITY
+    assert loop_priority(False, 'sim') == 0  # lockstep: no clock to keep
+    assert loop_priority(True, 'hw') == loop_priority(False, 'hw') == 0  # beside the twin
+    assert loop_priority(False, 'hw', 7) == 7 and loop_priority(True, 'sim', 0) == 0
+    for asked, why in ((100, '0 \\(none\\) or 1..99'), (-1, '1..99'), (True, '1..99')):
+        with pytest.raises(ValueError, match=why):
+            loop_priority(True, 'sim', asked)
+    with pytest.raises(ValueError, match='is for a run in real time'):
+        loop_priority(False, 'sim', 5)

@@ -20,17 +20,23 @@ from mmr_ros.executor import LeanExecutor
 __all__ = [
     'FAULT_EXIT_CODE',
     'PARENT_ENV',
+    'RT_PRIORITY_ENV',
     'TEARDOWN_EXIT_CODE',
     'TEARDOWN_SIGNAL',
     'TEARDOWN_LIMIT_S',
     'NodeFault',
     'spin',
     'spin_node',
+    'take_rt_priority',
     'watch_parent',
 ]
 
 #: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
 PARENT_ENV = 'MMR_PARENT_PID'
+
+#: Set by ``mmr run --rt-priority`` in the environment of the control loop's nodes of a real-time
+#: run (docs/sim.md "Real time"): the SCHED_RR priority 1..99 each takes at its start.
+RT_PRIORITY_ENV = 'MMR_RT_PRIORITY'
 
 #: Exit code of a node that stopped on a :class:`NodeFault` (1: bad parameter or crash).
 FAULT_EXIT_CODE = 3
@@ -97,6 +103,38 @@ def watch_parent(period: float = 1.0) -> threading.Thread | None:
     return t
 
 
+def take_rt_priority(prog: str, environ=os.environ) -> str | None:
+    """Put this process in the round-robin real-time class at the priority :data:`RT_PRIORITY_ENV`
+    names (1..99; unset, empty or 0: left alone), before rclpy starts its threads so that every
+    thread of the node inherits it. Returns the line it printed on stderr (the node's log), or
+    None. Refused (neither root nor CAP_SYS_NICE, nor an RLIMIT_RTPRIO that high): the node runs
+    at normal priority and says so. Raises ValueError for a value that is not 0..99."""
+    raw = environ.get(RT_PRIORITY_ENV, '').strip()
+    if not raw:
+        return None
+    try:
+        priority = int(raw)
+    except ValueError:
+        priority = -1
+    if not 0 <= priority <= 99:
+        raise ValueError(
+            f'{RT_PRIORITY_ENV}={raw!r}: expected 0 (none) or a SCHED_RR priority 1..99'
+        )
+    if priority == 0:
+        return None
+    try:
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(priority))
+        line = f'{prog}: SCHED_RR priority {priority} ({RT_PRIORITY_ENV})'
+    except (OSError, AttributeError) as exc:
+        why = getattr(exc, 'strerror', None) or str(exc)
+        line = (
+            f'{prog}: {RT_PRIORITY_ENV}={priority}: the real-time class was refused ({why}): '
+            'normal priority'
+        )
+    print(line, file=sys.stderr, flush=True)
+    return line
+
+
 def spin(node: Node, batch_period: float = 0.0) -> None:
     """Spin ``node`` on a :class:`~mmr_ros.executor.LeanExecutor` until shutdown (with its
     ``batch_period`` [s])."""
@@ -130,6 +168,11 @@ def spin_node(
     # thread is blocked in a call that holds off Python's handlers: what mmr run asks of a node
     # that does not stop after SIGINT (STACKS_SIGNAL), before it escalates.
     faulthandler.register(STACKS_SIGNAL, all_threads=True)
+    try:
+        take_rt_priority(prog)
+    except ValueError as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        sys.exit(1)
     watch_parent()
     rclpy.init(args=args)
     try:

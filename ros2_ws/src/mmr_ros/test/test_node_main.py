@@ -123,3 +123,53 @@ def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, co
     assert 'in destroy_node' in text, text  # where it was stuck
     if how == 'fault':  # the node's own reason stays its last line (what mmr run quotes)
         assert text.strip().splitlines()[-1] == 'stuck_probe: fault: boom', text
+
+
+RT_PROBE = """
+import os
+from mmr_ros.node_main import take_rt_priority
+line = take_rt_priority('probe')
+print(os.sched_getscheduler(0) == os.SCHED_RR, os.sched_getparam(0).sched_priority, line)
+"""
+
+
+def _probe(value: str) -> subprocess.CompletedProcess:
+    """A process that takes the priority ``MMR_RT_PRIORITY=value`` asks (not this one: pytest's
+    own process stays at normal priority)."""
+    env = dict(os.environ, MMR_RT_PRIORITY=value)
+    return subprocess.run(
+        [sys.executable, '-c', RT_PROBE], env=env, capture_output=True, text=True, timeout=60
+    )
+
+
+def test_a_node_takes_the_real_time_class_it_is_given_or_says_it_was_refused():
+    got = _probe('3')
+    assert got.returncode == 0, got.stderr
+    granted, priority, _ = got.stdout.split(' ', 2)
+    if granted == 'True':
+        assert priority == '3'
+        assert 'probe: SCHED_RR priority 3 (MMR_RT_PRIORITY)' in got.stderr
+    else:  # a user without the right: normal priority, said
+        assert priority == '0'
+        assert 'the real-time class was refused' in got.stderr and 'normal priority' in got.stderr
+    for off in ('0', '', ' '):
+        got = _probe(off)
+        assert got.returncode == 0 and got.stdout.startswith('False 0 None'), (off, got)
+
+
+def test_a_bad_priority_is_refused_before_the_node_starts(monkeypatch):
+    from mmr_ros import node_main
+
+    for bad in ('100', '-1', 'high', '5.5'):
+        with pytest.raises(ValueError, match=r'MMR_RT_PRIORITY=.*0 \(none\) or a SCHED_RR'):
+            node_main.take_rt_priority('probe', {'MMR_RT_PRIORITY': bad})
+
+    def refuse(pid, policy, param):
+        raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setattr(node_main.os, 'sched_setscheduler', refuse)
+    line = node_main.take_rt_priority('probe', {'MMR_RT_PRIORITY': '5'})
+    assert line == (
+        'probe: MMR_RT_PRIORITY=5: the real-time class was refused (Operation not permitted): '
+        'normal priority'
+    )

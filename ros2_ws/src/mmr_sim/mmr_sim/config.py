@@ -366,6 +366,7 @@ def _vec(v: Any, n: int | None, key: str) -> tuple[float, ...]:
 
 def rt_priority_error(value: int) -> str | None:
     """What is wrong with a real-time priority for the lab twin (``mmr twin --rt-priority``,
-    ``mmr run --twin-rt-priority``), or None: 0 (a nice only) or a SCHED_RR priority 1..99.
+    ``mmr run --twin-rt-priority``) or the run's control loop (``mmr run --rt-priority``), or
+    None: 0 (a nice only for the twin, none for the loop) or a SCHED_RR priority 1..99.
     Here, not in :mod:`mmr_sim.twin`, so that ``mmr run`` checks it without PyBullet."""
     return None if 0 <= value <= 99 else f'{value}: 0 (none) or 1..99'
