@@ -595,7 +595,7 @@ def run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, on_sigint)
     started = time.monotonic()
     start_future = None
-    run_start_status = None  # /sim/status when the trajectory started
+    run_start = _RunStart()  # the /sim/status the real-time rules count from
     safe_state_by = None  # after a coordinator error: wait for the backend's stop until then
     twin_proc = None
     twin_summary = None
@@ -669,9 +669,8 @@ def run(args: argparse.Namespace) -> int:
                     break
                 failure = f'the backend reports a fault: {monitor.backend_error}'
                 break
-            if monitor.phase == 'running' and run_start_status is None:
-                run_start_status = monitor.sim_status
-            behind = _behind_real_time(run_start_status, monitor.sim_status)
+            first = run_start.update(monitor.phase == 'running', monitor.sim_status)
+            behind = _behind_real_time(first, monitor.sim_status)
             if behind is not None:
                 failure = behind
                 break
@@ -810,6 +809,30 @@ LATE_MIN_STEPS = 200
 #: compute its commands in time says so before the object's error trips the divergence guard.
 MISS_SHARE = 0.10
 MISS_MIN_STEPS = 40
+
+
+class _RunStart:
+    """The sim's /sim/status the real-time rules count from: the first one published after the
+    trajectory started. The one in hand when it starts is up to a status period (0.1 s) older:
+    counting from it charged the run with the held start's periods before the trajectory, each
+    a miss (every robot waits for its first reference), and failed ch4_exp at 200 Hz with
+    "5 of 40 control periods" (bench_realtime, 2026-12-24) whose commands then all came in
+    time."""
+
+    def __init__(self) -> None:
+        self.armed = False
+        self.stale = None  # the status in hand when the trajectory started
+        self.status = None
+
+    def update(self, running: bool, status):
+        """The baseline (None until there is one), given whether the trajectory is running and
+        the latest status received (a new object per message)."""
+        if self.status is None and running:
+            if not self.armed:
+                self.armed, self.stale = True, status
+            elif status is not None and status is not self.stale:
+                self.status = status
+        return self.status
 
 
 def _behind_real_time(first, last) -> str | None:

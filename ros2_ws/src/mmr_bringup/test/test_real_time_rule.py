@@ -2,7 +2,7 @@
 """When ``mmr run`` fails a real-time run for not keeping real time (``cli._behind_real_time``),
 from the sim's /sim/status at the start of the trajectory and now."""
 
-from mmr_bringup.cli import LATE_MIN_STEPS, LATE_SHARE, MISS_MIN_STEPS, MISS_SHARE
+from mmr_bringup.cli import LATE_MIN_STEPS, LATE_SHARE, MISS_MIN_STEPS, MISS_SHARE, _RunStart
 from mmr_bringup.cli import _behind_real_time as behind
 from mmr_msgs.msg import SimStatus
 
@@ -45,3 +45,26 @@ def test_lockstep_and_a_run_not_started_are_never_behind():
     assert behind(None, status(500, missed=(500, 500))) is None
     lock = status(500, missed=(500, 500), late=500, mode='lockstep')
     assert behind(status(0, mode='lockstep'), lock) is None
+
+
+def test_the_rules_count_from_the_first_status_sent_after_the_trajectory_started():
+    start = _RunStart()
+    held = status(100, missed=(100, 100))  # the held start: every period a miss
+    assert start.update(False, held) is None
+    # The trajectory starts with that status in hand: it is older than the start, not the base.
+    assert start.update(True, held) is None
+    assert start.update(True, held) is None  # no new status yet
+    after = status(120, missed=(112, 113))  # the periods up to the start were still misses
+    assert start.update(True, after) is after
+    assert start.update(True, status(140, missed=(112, 113))) is after  # kept from then on
+    # Counted from `after`, 40 periods all in time do not fail the run; counted from `held`
+    # (as before) its 12-13 pre-start misses did.
+    n = MISS_MIN_STEPS
+    now = status(120 + n, missed=(112, 113))
+    assert behind(after, now) is None
+    assert behind(held, status(100 + n, missed=(112, 113))) is not None
+    # No status at all when it started: the first one that comes is the base.
+    start = _RunStart()
+    assert start.update(True, None) is None
+    first = status(5)
+    assert start.update(True, first) is first
