@@ -12,8 +12,10 @@ For each scenario (and each ``--control-period``, written into a copy of the sce
 discovery, quiet or with ``--busy K`` processes spinning on the cores. Meanwhile a probe in this
 process reads ``/<first robot>/joint_states`` (the sim's period) and ``/<first
 robot>/effort_command`` (its controller's) as raw bytes, no deserialisation, and notes each
-sample's wall arrival time and header stamp; every node process's CPU time is sampled at each
-progress report. Printed per run:
+sample's wall arrival time and header stamp (the probe's threads in the control loop's real-time
+class, SCHED_RR ``mmr_bringup.graph.RT_PRIORITY``, while the run lasts: at normal priority its
+own wake-ups behind the loop were what it measured); every node process's CPU time is sampled
+at each progress report. Printed per run:
 
 - how it ended (complete, or the reason ``mmr run`` gave and the sim time),
 - the period of the sim and of the controller as seen by the probe: p50/p99/max of the absolute
@@ -46,6 +48,8 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_graph import PROGRESS, _children, _cpu_s, _node_name  # noqa: E402
+
+from mmr_bringup.graph import RT_PRIORITY  # noqa: E402
 
 DEFAULT_SCENARIOS = ['ch4_exp', 'ch4_sim_3robots']
 
@@ -82,6 +86,7 @@ class Probe:
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.cpu = 0.0
+        self.priority = 'normal priority'  # what scheduling() got
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
@@ -94,7 +99,21 @@ class Probe:
                 break
         self.cpu = time.thread_time() - t0
 
+    def scheduling(self, priority: int) -> str:
+        """Every thread of this process (the probe's spin thread and Fast DDS's) in SCHED_RR at
+        ``priority`` as the run's control loop (mmr_bringup.graph.RT_PRIORITY), 0: back to normal.
+        Called after ``mmr run`` was started, so that it does not inherit the class; its jitter
+        figures are then the loop's, not a normal process's wake-up beside it. What it got."""
+        policy = os.SCHED_RR if priority else os.SCHED_OTHER
+        try:
+            for tid in os.listdir('/proc/self/task'):
+                os.sched_setscheduler(int(tid), policy, os.sched_param(priority))
+        except OSError as exc:
+            return f'normal priority ({exc.strerror})'
+        return f'SCHED_RR {priority}' if priority else 'normal priority'
+
     def close(self) -> None:
+        self.scheduling(0)
         self.ctx.try_shutdown()
         self.thread.join(5)
         self.node.destroy_node()
@@ -160,6 +179,8 @@ def _mmr_run(target: str, duration: float, realtime: bool, out: Path, env: dict,
     proc = subprocess.Popen(
         cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
     )
+    if probe is not None:
+        probe.priority = probe.scheduling(RT_PRIORITY)
     samples: list[tuple[float, float, dict[int, float]]] = []
     names: dict[int, str] = {}
     tail: list[str] = []
@@ -295,7 +316,8 @@ def bench(scenario: str, control_period, duration: float, busy: int) -> None:
         )
         rms = metrics.get('position_rms_m')
         print(
-            f'  probe CPU (raw takes in this process): {probe.cpu / max(wall, 1e-9):.0%} of a core'
+            f'  probe CPU (raw takes in this process, {probe.priority}): '
+            f'{probe.cpu / max(wall, 1e-9):.0%} of a core'
         )
         # From 2 s before the first command (the held start, every node up) to the end: the
         # CPU times tick in 10 ms, too coarse for the running phase alone when it is short.
