@@ -79,7 +79,11 @@ BENCHMARKS = [
     ),
     (
         'Real time against the sim (the mode the robots run in)',
-        ['bench/bench_realtime.py', 'ch4_exp', 'ch4_sim_3robots', '--duration', '60'],
+        [
+            'bench/bench_realtime.py',
+            *('ch4_exp', 'ch4_exp_lab', 'ch4_sim', 'ch4_sim_3robots'),
+            *('--duration', '30'),
+        ],
         '`mmr run --realtime` at the scenario\'s rate, quiet and with a busy process per core: '
         'how the run ended, the sim\'s and a controller\'s period jitter and the state → '
         'command latency seen by a raw probe, missed commands, each node\'s CPU, and what one '
