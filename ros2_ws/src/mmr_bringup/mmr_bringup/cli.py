@@ -814,10 +814,9 @@ MISS_MIN_STEPS = 40
 class _RunStart:
     """The sim's /sim/status the real-time rules count from: the first one published after the
     trajectory started. The one in hand when it starts is up to a status period (0.1 s) older:
-    counting from it charged the run with the held start's periods before the trajectory, each
-    a miss (every robot waits for its first reference), and failed ch4_exp at 200 Hz with
-    "5 of 40 control periods" (bench_realtime, 2026-12-24) whose commands then all came in
-    time."""
+    counting from it charged the run with up to that long of the held start before the
+    trajectory, every period a miss (every robot waits for its first reference): at 200 Hz up to
+    20 of the 40 periods the rule first judges (MISS_MIN_STEPS)."""
 
     def __init__(self) -> None:
         self.armed = False

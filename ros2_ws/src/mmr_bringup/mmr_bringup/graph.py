@@ -56,9 +56,9 @@ TEAM_STOP_REALTIME_S = 0.5
 #: real-time sim run (``mmr run --rt-priority``, the launch file's ``rt_priority``; the nodes
 #: take it themselves: mmr_ros.node_main.take_rt_priority), below the lab twin's
 #: (mmr_sim.twin.RT_PRIORITY). Measured on this 2-core machine (docs/sim.md "Real time"):
-#: ch4_exp_lab at 15 ms in real time, recorded, failed 4 of 7 runs at normal priority (its
-#: commands missed 8-11 of the first 42 periods, or its periods began over 15 ms late), and ran
-#: through 6 of 6 at this one.
+#: ch4_exp_lab at 15 ms in real time, recorded, failed 5 of 10 runs at normal priority (its
+#: commands missed 5-8 of the first 43 periods, or its periods began over 15 ms late), and ran
+#: through 8 of 8 at this one.
 RT_PRIORITY = 5
 #: The nodes that watch the control loop and are not in it: they stay at normal priority.
 OBSERVERS = ('recorder', 'live_view', 'state_publisher')
