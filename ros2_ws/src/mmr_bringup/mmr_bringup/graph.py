@@ -25,6 +25,7 @@ from mmr_control.placement import Placement, feasible_start_placements, start_ve
 from mmr_control.scenario import Scenario, ScenarioError
 from mmr_description import LINKS
 from mmr_ros.param_spec import load_spec
+from mmr_sim.config import rt_priority_error
 
 __all__ = [
     'BACKENDS',
@@ -71,8 +72,10 @@ def loop_priority(realtime: bool, backend: str, asked: int | None = None) -> int
     priority 5 beside it, the twin fell 121 ms behind and failed the run). Raises ValueError."""
     if asked is None:
         return RT_PRIORITY if realtime and backend == 'sim' else 0
-    if isinstance(asked, bool) or not isinstance(asked, int) or not 0 <= asked <= 99:
-        raise ValueError(f'{asked!r}: 0 (none) or 1..99')
+    # The twin's priority and this one: one range check (mmr_sim.config).
+    bad = rt_priority_error(asked) if type(asked) is int else f'{asked!r}: 0 (none) or 1..99'
+    if bad is not None:
+        raise ValueError(bad)
     if asked and not (realtime or backend == 'hw'):
         raise ValueError('is for a run in real time (--realtime, or --backend hw)')
     return asked
