@@ -16,6 +16,8 @@ import pytest
 import yaml
 from graph_run import mmr_run, paired_to_the_end, timeout_mark
 
+from mmr_ros.node_main import FINISHED_EXIT_CODES
+
 # Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
 # progress (graph_run); pytest-timeout a backstop behind that, for the two runs of ch4_runs.
 pytestmark = [pytest.mark.system, timeout_mark(runs=2)]
@@ -48,7 +50,7 @@ def test_vdc_tracks_the_ch4_trajectory_under_mismatch(ch4_runs):
     # Acceptance: RMS after 2 s below 10 mm and 0.02 rad (goal reported: < 2 mm, < 0.005 rad).
     assert m['position_rms_m'] < 0.010, m
     assert m['orientation_rms_rad'] < 0.02, m
-    assert m['complete'] and all(code == 0 for code in m['exit_codes'].values()), m
+    assert m['complete'] and all(c in FINISHED_EXIT_CODES for c in m['exit_codes'].values()), m
     # The whole trajectory was run, every period paired.
     assert paired_to_the_end(m, 22.0), m
     assert m['missed_commands_sim'] == 0

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from graph_run import timeout_mark
 
-from mmr_ros.node_main import TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL
+from mmr_ros.node_main import FINISHED_EXIT_CODES
 
 # Whole 22 s runs of the graph, a few minutes each on a busy 2-core machine: limited by their
 # progress (graph_run); pytest-timeout a backstop behind that, for the two runs of ``runs``.
@@ -121,8 +121,8 @@ def test_the_estimate_follows_the_measured_wrench(runs):
 def test_vdc_on_observed_wrenches_tracks_below_a_millimetre(runs):
     measured, observed = runs['measured'][1], runs['observer'][1]
     # 0, or a node ended in a stuck DDS teardown after its work (mmr run warns: docs/safety.md).
-    finished = (0, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL)
-    assert observed['complete'] and all(c in finished for c in observed['exit_codes'].values())
+    codes = observed['exit_codes'].values()
+    assert observed['complete'] and all(c in FINISHED_EXIT_CODES for c in codes)
     assert observed['missed_commands_sim'] == 0
     print(
         f"position RMS: measured {measured['position_rms_m'] * 1e3:.3f} mm, "

@@ -22,6 +22,7 @@ from mmr_bringup.graph import node_specs, scenario_path, write_run_files
 from mmr_bringup.report_data import read_run, run_metrics
 from mmr_bringup.scenarios import load_scenario
 from mmr_control.formation import formation_state
+from mmr_ros.node_main import FINISHED_EXIT_CODES
 
 pytestmark = pytest.mark.system
 
@@ -54,7 +55,7 @@ def test_sinusoid_followers_enter_their_regions_and_stay(tmp_path, ros_env):
     out = tmp_path / 'sin'
     m = _run('formation_sinusoid', out, ros_env, '--duration', '20')
     assert m['complete'] and paired_to_the_end(m, 20.0, below=0.01), m
-    assert all(c == 0 for c in m['exit_codes'].values()), m['exit_codes']
+    assert all(c in FINISHED_EXIT_CODES for c in m['exit_codes'].values()), m['exit_codes']
     for name, f in m['followers'].items():
         # Ch. 3.5: "follow their desired generated trajectory in less than 10 seconds".
         assert f['time_to_enter_s'] is not None and f['time_to_enter_s'] < 10.0, (name, f)
@@ -107,7 +108,8 @@ def test_a_follower_lost_mid_run_leaves_the_other_following(tmp_path, ros_env):
     )
     assert m['complete'] and m['killed'] == 'mmr2/follower', m
     assert m['exit_codes']['mmr2/follower'] == -9
-    assert all(c == 0 for n, c in m['exit_codes'].items() if n != 'mmr2/follower'), m
+    codes = [c for n, c in m['exit_codes'].items() if n != 'mmr2/follower']
+    assert all(c in FINISHED_EXIT_CODES for c in codes), m
     assert 6.0 <= m['last_command_s']['mmr2'] < 7.0, m
     run = read_run(out)
     after = run.t > 7.0

@@ -8,6 +8,7 @@ configurations (no devices), the object state at rest, motion, bytes on the wire
 garbage, watchdog, servo overload (which latches a fault).
 """
 
+import itertools
 import math
 import os
 import subprocess
@@ -48,6 +49,7 @@ POSE0 = [0.5, -0.2, 0.0]  # [m, m, rad] mmr1.initial_pose, as the run's placemen
 GRASP = [0.0, -0.3, 0.0, 0.0, 0.0, math.pi / 2]  # ^oT_1c x y z [m] roll pitch yaw [rad]
 JOINTS = ['wheel_right_joint', 'wheel_left_joint', 'joint_1', 'joint_2', 'joint_3', 'joint_4']
 BASE_RATE = 20.0
+CONTROL_RATE = 100.0  # the hw node's bus cycle here [Hz]
 TAU = [0.2, 0.2, 0.3, 0.3, 0.0, 0.0]  # [N.m] command used for the motion tests
 
 
@@ -84,6 +86,11 @@ class Probe(Node):
                 return True
             self.run(0.05, effort)
         return pred()
+
+
+def _secs(m) -> float:
+    """A message's header stamp [s]."""
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
 
 
 def diag(arr: DiagnosticArray, name: str) -> DiagnosticStatus:
@@ -178,7 +185,7 @@ def _rig(tmp_path_factory, radio_timeout: float = 0.5):
     run = {
         'robots': ['mmr1'],
         'params': PARAMS,
-        'control_rate': 100.0,
+        'control_rate': CONTROL_RATE,
         'grasps': GRASP,
         # The watchdog alone (these tests resume after it); the team stop: test_hw_core.py.
         'mmr1': {'initial_pose': POSE0, 'team_stop_timeout': 0.0},
@@ -338,9 +345,14 @@ def test_odometry_keeps_the_base_rate_through_lost_telemetry(rig):
     probe.run(1.0, TAU)
     assert radio.faulted['drop'] - drops == 6
     # From the last one before the drops on (the gap may open at once).
-    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in probe.odom[n - 1 :]]
-    gaps = np.diff(stamps)
-    assert len(stamps) > 10 and gaps.max() < 0.1, gaps.max()
+    stamps = [_secs(m) for m in probe.odom[n - 1 :]]
+    assert len(stamps) > 10, stamps
+    # No gap of 0.1 s of the node's own progress: its control periods between two odometry
+    # messages, counted by its joint states (stamped alike, one per period). Not in seconds of
+    # the wall: a busy machine once held the whole node 0.25 s (CI), no period ran in it.
+    js = np.array([_secs(m) for m in probe.js])
+    periods = [np.count_nonzero((js > a) & (js < b)) for a, b in itertools.pairwise(stamps)]
+    assert max(periods) < 0.1 * CONTROL_RATE, (max(periods), np.diff(stamps).max())
     # Not every control period either: about the base rate (the held estimates fill the gap).
     assert len(stamps) < 2 * BASE_RATE * 1.2, len(stamps)
     assert rig['proc'].poll() is None, rig['log'].read_text()
@@ -591,9 +603,9 @@ def test_a_frozen_hw_node_is_killed_and_its_servos_lose_torque(fresh_rig):
     while 'guardian: hw node' not in log and time.monotonic() < end:
         time.sleep(0.05)
         log = fresh_rig['log'].read_text()
-    assert (
-        'frozen (no heartbeat for ' in log and 'ms): killed: torque off broadcast on 1 of 1' in log
-    )
+    # Its state read before the kill: stopped (T), where SIGSTOP left it.
+    assert 'frozen (no heartbeat for ' in log and '; state T' in log, log
+    assert '): killed: torque off broadcast on 1 of 1' in log, log
 
 
 def test_a_second_command_publisher_is_a_team_fault(fresh_rig):

@@ -30,6 +30,7 @@ from mmr_bringup.cli import ESTOP_EXIT_CODE, STOPPED_EXIT_CODE
 from mmr_bringup.graph import TEAM_STOP_LOCKSTEP_MISSES
 from mmr_msgs.msg import CoordinatorStatus, SimStatus
 from mmr_ros import qos
+from mmr_ros.node_main import FINISHED_EXIT_CODES
 
 pytestmark = pytest.mark.system
 
@@ -80,8 +81,9 @@ def test_coordinator_stop_ends_the_run_with_its_own_code(tmp_path, ros_env, ros_
     assert m['failure'].startswith('stopped by /coordinator/stop at t = ')
     t_stop = float(m['failure'].split('t = ')[1].split(' s')[0])
     assert 0.0 <= t_stop < 30.0
-    # Every node stopped cleanly on the way out (SIGINT), none was killed.
-    assert set(m['exit_codes'].values()) <= {0, -2}, m['exit_codes']
+    # Every node stopped on the way out (SIGINT), none was killed: 0 or -SIGINT, or its work done
+    # and its DDS teardown ended by the limit (CI: a controller's, by SIGALRM, -14; mmr run warns).
+    assert set(m['exit_codes'].values()) <= {*FINISHED_EXIT_CODES, -2}, m['exit_codes']
 
 
 def _watch(node) -> dict:

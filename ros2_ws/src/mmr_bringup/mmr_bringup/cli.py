@@ -69,6 +69,7 @@ from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
 from mmr_ros.estop import ESTOP_FAULT
 from mmr_ros.node_main import (
+    FINISHED_EXIT_CODES,
     PARENT_ENV,
     RT_PRIORITY_ENV,
     STACKS_SIGNAL,
@@ -736,7 +737,7 @@ def run(args: argparse.Namespace) -> int:
             f'{TEARDOWN_LIMIT_S:g} s, and was ended (its log has the stacks)',
             file=sys.stderr,
         )
-    ok = (0, -signal.SIGINT, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL)
+    ok = (*FINISHED_EXIT_CODES, -signal.SIGINT)
     bad = {k: v for k, v in codes.items() if v not in ok and k != killed}
     if bad and not failure:
         print(f'mmr run: nodes ended with errors: {bad}; see {out / "logs"}', file=sys.stderr)

@@ -121,6 +121,22 @@ def wait_for_exit(pid: int, poll: float = 0.01) -> None:
         time.sleep(poll)
 
 
+def process_state(pid: int) -> str:
+    """Process ``pid``'s scheduler state and, when it sleeps, the kernel function it waits in
+    (``/proc/<pid>/stat`` and ``wchan``; Linux), e.g. ``state S, in n_tty_write``."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii', errors='replace') as f:
+            state = f.read().rsplit(')', 1)[1].split()[0]  # the name may hold spaces
+    except (OSError, IndexError):
+        return 'state unknown'
+    try:
+        with open(f'/proc/{pid}/wchan', encoding='ascii', errors='replace') as f:
+            wchan = f.read().strip()
+    except OSError:
+        wchan = ''
+    return f'state {state}' + (f', in {wchan}' if wchan and wchan != '0' else '')
+
+
 def torque_off(url: str, baudrate: int) -> str | None:
     """Broadcast the torque-off sequence on one bus; the error text, or None."""
     port = UrlPortHandler(url)
@@ -160,6 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     silent = watch(args.pid, args.heartbeat_fd, args.freeze_timeout)
     what = 'gone'
     if silent:
+        # Where it was, read before the kill (microseconds): starved or busy (R), blocked in a
+        # call (S or D, and in which kernel function), stopped (T).
+        where = process_state(args.pid)
         # Frozen: it must never wake up and write to a bus again. SIGKILL reaches a stopped
         # process too.
         try:
@@ -167,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         except ProcessLookupError:
             pass
         wait_for_exit(args.pid)
-        what = f'frozen (no heartbeat for {silent * 1e3:.0f} ms): killed'
+        what = f'frozen (no heartbeat for {silent * 1e3:.0f} ms; {where}): killed'
     t0 = time.monotonic()
     errors = [e for url, baud in buses if (e := torque_off(url, baud)) is not None]
     took = (time.monotonic() - t0) * 1e3

@@ -100,3 +100,25 @@ def test_a_silent_heartbeat_is_a_frozen_process_and_an_eof_is_not():
     os.close(write)
     assert watch(child.pid, read, freeze=0.1) == 0.0
     assert child.wait(timeout=10) == 0
+
+
+def test_the_frozen_process_state_is_read_from_proc():
+    """What the guardian prints about a node it kills: asleep (and where), busy, or stopped."""
+    import signal
+
+    from mmr_hw.guardian import process_state
+
+    sleeper = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(30)'])
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+    try:
+        time.sleep(0.5)  # both past their start-up
+        assert process_state(sleeper.pid).startswith('state S'), process_state(sleeper.pid)
+        assert process_state(busy.pid) == 'state R'
+        sleeper.send_signal(signal.SIGSTOP)
+        time.sleep(0.1)
+        assert process_state(sleeper.pid).startswith('state T'), process_state(sleeper.pid)
+    finally:
+        for p in (sleeper, busy):
+            p.kill()
+            p.wait()
+    assert process_state(sleeper.pid) == 'state unknown'  # gone

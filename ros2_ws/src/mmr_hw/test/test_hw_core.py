@@ -260,8 +260,11 @@ def test_the_command_round_trip_is_measured_from_its_send_to_its_telemetry(one):
         assert got == 1
     st = core.status(t0 + 1.0).robots[0]
     assert st.command_rtts == 3
-    assert st.command_rtt_p50 == pytest.approx(0.030, abs=1e-4)
-    assert st.command_rtt_p99 == pytest.approx(0.040, abs=1e-4)
+    # The quantiles are the upper edges of 0.1 ms bins (LatencyHistogram): the sample itself
+    # up to one bin over. (t + 0.030) - t in floating point is 0.030 give or take 1e-15, so its
+    # bin is 300 or 299 with the time of day: CI saw 0.0301 against an abs=1e-4 bound.
+    assert 0.030 - 1e-9 <= st.command_rtt_p50 <= 0.0301 + 1e-9
+    assert 0.040 - 1e-9 <= st.command_rtt_p99 <= 0.0401 + 1e-9
 
 
 def test_rejected_commands_change_nothing(one):

@@ -19,6 +19,7 @@ from mmr_ros.executor import LeanExecutor
 
 __all__ = [
     'FAULT_EXIT_CODE',
+    'FINISHED_EXIT_CODES',
     'PARENT_ENV',
     'RT_PRIORITY_ENV',
     'TEARDOWN_EXIT_CODE',
@@ -55,6 +56,10 @@ TEARDOWN_LIMIT_S = 5.0
 TEARDOWN_EXIT_CODE = 4
 #: The return code of a node ended in a teardown stuck with the GIL held (see :func:`_teardown`).
 TEARDOWN_SIGNAL = -signal.SIGALRM
+#: The return codes of a node that did its work and stopped when asked: 0, or its DDS teardown
+#: ended by the limit above (``mmr run`` warns and does not fail; Fast DDS's deadlock is not the
+#: node's fault). ``mmr run`` also takes ``-SIGINT`` (a node interrupted before its handlers).
+FINISHED_EXIT_CODES = (0, TEARDOWN_EXIT_CODE, TEARDOWN_SIGNAL)
 
 
 class NodeFault(Exception):
@@ -168,6 +173,9 @@ def spin_node(
     # thread is blocked in a call that holds off Python's handlers: what mmr run asks of a node
     # that does not stop after SIGINT (STACKS_SIGNAL), before it escalates.
     faulthandler.register(STACKS_SIGNAL, all_threads=True)
+    # A crash (SIGSEGV, SIGABRT, ...) prints every thread's stack before the process ends with
+    # the signal's code (CI: a recorder's -11 in its shutdown left one log line, no stack).
+    faulthandler.enable(all_threads=True)
     try:
         take_rt_priority(prog)
     except ValueError as e:
