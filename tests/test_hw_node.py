@@ -101,6 +101,18 @@ def value(status: DiagnosticStatus, key: str) -> str:
     return next(kv.value for kv in status.values if kv.key == key)
 
 
+def _until_driven(probe, board, bus) -> None:
+    """Commands until the fresh node drives the robot: the board's wheels enabled and every
+    servo's torque on (0.5 s of them was not enough once on a loaded CI: the node's command
+    subscription matched late)."""
+    driven = lambda: board.enabled and all(s.table[24] == 1 for s in bus.servos.values())  # noqa: E731
+    assert probe.wait_for(driven, 10.0, TAU), (
+        board.enabled,
+        [s.table[24] for s in bus.servos.values()],
+    )
+    probe.run(0.2, TAU)
+
+
 def all_torque_off(bus) -> bool:
     """Every emulated servo with Torque Enable 0, torque mode 0 and Goal Torque 0."""
     return all(
@@ -470,9 +482,8 @@ def test_emergency_stop_is_the_latched_team_safe_stop(fresh_rig):
     from std_msgs.msg import Bool
 
     probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
-    probe.run(0.5, TAU)
     board = radio.boards[ADDR]
-    assert board.enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    _until_driven(probe, board, bus)
     pub = probe.create_publisher(Bool, '/estop', 10)
     t0 = time.monotonic()
 
@@ -527,9 +538,8 @@ def test_radio_loss_stops_the_team_and_the_link_coming_back_re_enables_nothing(f
     the board has stopped by its own watchdog, and once the link is back it hears only
     disabled wheel commands (the repeated safe stop)."""
     probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
-    probe.run(0.5, TAU)
     board = radio.boards[ADDR]
-    assert board.enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    _until_driven(probe, board, bus)
     radio.out_of_range()
     t0 = time.monotonic()
 
@@ -613,8 +623,7 @@ def test_a_second_command_publisher_is_a_team_fault(fresh_rig):
     wheels to their clamp. Now a second publisher on a command topic latches the team safe stop
     naming it."""
     probe, bus, radio = fresh_rig['probe'], fresh_rig['bus'], fresh_rig['radio']
-    probe.run(0.5, TAU)
-    assert radio.boards[ADDR].enabled and all(bus.servos[i].table[24] == 1 for i in IDS)
+    _until_driven(probe, radio.boards[ADDR], bus)
     rogue = probe.create_publisher(JointEffortCommand, '/mmr1/effort_command', COMMAND)
 
     def faulted():

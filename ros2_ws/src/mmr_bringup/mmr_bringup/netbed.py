@@ -37,6 +37,8 @@ from pathlib import Path
 
 import yaml
 
+from mmr_ros.node_main import RT_PRIORITY_ENV
+
 __all__ = ['NetBed', 'available', 'main']
 
 SUBNET = '10.77.0'
@@ -115,7 +117,10 @@ class NetBed:
         loss: float = 0.0,
         rate: str | None = None,
         seed: int | None = 1,
+        rt_priority: int = 0,
     ) -> None:
+        """``rt_priority``: the user-space switch's SCHED_RR priority (0: normal), for a bed
+        under a control loop in the real-time class (module doc)."""
         if not hosts or len(set(hosts)) != len(hosts) or len(hosts) > 200:
             raise ValueError(f'netbed: hosts must be 1-200 distinct names, got {hosts}')
         for h in hosts:
@@ -125,6 +130,7 @@ class NetBed:
         self.delay_ms, self.jitter_ms, self.loss, self.rate, self.seed = (
             delay_ms, jitter_ms, loss, rate, seed,
         )  # fmt: skip
+        self.rt_priority = int(rt_priority)
         self.tag = f'mmr{os.getpid() % 100000}'
         self.switch_ns = f'{self.tag}-sw'
         self.switch: subprocess.Popen | None = None
@@ -189,7 +195,10 @@ class NetBed:
         cmd += ['--loss', f'{self.loss:g}']
         if self.seed is not None:
             cmd += ['--seed', str(self.seed)]
-        self.switch = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+        env = dict(os.environ)
+        if self.rt_priority:
+            env[RT_PRIORITY_ENV] = str(self.rt_priority)
+        self.switch = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=env)
         # Up once a ping crosses it (the first host to the second, or to itself).
         other = self.hosts[1] if len(self.hosts) > 1 else self.hosts[0]
         deadline = time.monotonic() + 30
@@ -279,6 +288,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--jitter-ms', type=float, default=0.0)
     ap.add_argument('--loss', type=float, default=0.0)
     ap.add_argument('--rate', help='tbf rate on every host, e.g. 10mbit')
+    ap.add_argument(
+        '--rt-priority', type=int, default=0,
+        help='SCHED_RR priority of the user-space switch (under mmr run --realtime: 6)',
+    )  # fmt: skip
     ap.add_argument('--place', nargs='*', default=[], help='LABEL=HOST of mmr run\'s nodes')
     ap.add_argument('--default', help='host of every node not placed (default: the first)')
     args = ap.parse_args(argv[:cut])
@@ -294,7 +307,10 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f'--place: LABEL=HOST, got {bad}')
     place = dict(p.split('=', 1) for p in args.place)
     try:
-        bed = NetBed(args.hosts, args.delay_ms, args.jitter_ms, args.loss, args.rate)
+        bed = NetBed(
+            args.hosts, args.delay_ms, args.jitter_ms, args.loss, args.rate,
+            rt_priority=args.rt_priority,
+        )  # fmt: skip
     except ValueError as e:
         ap.error(str(e))
     with tempfile.TemporaryDirectory(prefix='netbed_') as tmp:

@@ -14,6 +14,11 @@ overtake each other as on a real network with jitter), or dropped with probabili
 (one draw per frame). UDP checksums are cleared on the way (:func:`_no_udp_checksum`). One-way
 delay between two hosts is therefore ``delay``, a ping's round
 trip ``2 delay``. SIGTERM/SIGINT end it; it prints what it forwarded and dropped to stderr.
+
+With ``MMR_RT_PRIORITY`` set (:func:`mmr_ros.node_main.take_rt_priority`) it takes that SCHED_RR
+priority first: beside a control loop in the real-time class (``mmr run --realtime``) a normal
+process, the network included, runs only in the loop's idle time (netbed gives it the loop's
+priority + 1, as a kernel's network processing would be above it).
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ import signal
 import socket
 import sys
 import time
+
+from mmr_ros.node_main import take_rt_priority
 
 __all__ = ['Impairment', 'Switch', 'main']
 
@@ -162,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--seed', type=int, default=None, help='seed of the loss/jitter draws')
     args = ap.parse_args(argv)
     try:
+        take_rt_priority('netswitch')
         imp = Impairment(args.delay_ms * 1e-3, args.jitter_ms * 1e-3, args.loss, args.seed)
         sw = Switch(args.ports, imp)
     except (ValueError, OSError) as e:

@@ -35,6 +35,7 @@ from dynamixel_sdk import PacketHandler
 from mmr_hw.dynamixel_bus import broadcast_torque_off
 from mmr_hw.errors import HwError
 from mmr_hw.transport import UrlPortHandler
+from mmr_ros.node_main import take_rt_priority
 
 #: Each write sequence is sent this many times [-].
 REPEATS = 3
@@ -173,6 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     buses = [(url, int(baud)) for url, baud in args.bus]
+    try:
+        take_rt_priority('guardian')  # above its node's, when that is in the real-time class
+    except ValueError as e:  # it guards all the same, at normal priority
+        print(f'guardian: {e}: normal priority', file=sys.stderr, flush=True)
     silent = watch(args.pid, args.heartbeat_fd, args.freeze_timeout)
     what = 'gone'
     if silent:

@@ -35,7 +35,7 @@ from mmr_hw.hw_config import NODE_PARAMS, ROBOT_PARAMS, HwConfig, load_config_fi
 from mmr_hw.hw_core import HardwareCore, HwState, OdometrySample
 from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
-from mmr_ros.node_main import spin_node
+from mmr_ros.node_main import RT_PRIORITY_ENV, rt_priority_asked, spin_node
 from mmr_ros.qos import CONTROL, STATE, STATUS
 
 
@@ -271,13 +271,19 @@ def start_guardian(buses: list[tuple[str, int]]) -> tuple[subprocess.Popen, int]
     """
     read, write = os.pipe()
     os.set_blocking(write, False)
+    # A node in the real-time class (mmr run --rt-priority on hw) takes it once built, after
+    # this: the guardian gets one priority above it, or a spinning node would starve its killer.
+    env = dict(os.environ)
+    asked = rt_priority_asked()
+    if asked:
+        env[RT_PRIORITY_ENV] = str(min(99, asked + 1))
     args = [sys.executable, '-m', 'mmr_hw.guardian', '--pid', str(os.getpid())]
     args += ['--heartbeat-fd', str(read)]
     for url, baud in dict.fromkeys(buses):
         args += ['--bus', str(url), str(int(baud))]
     try:
         proc = subprocess.Popen(
-            args, start_new_session=True, stdin=subprocess.DEVNULL, pass_fds=(read,)
+            args, start_new_session=True, stdin=subprocess.DEVNULL, pass_fds=(read,), env=env
         )
     finally:
         os.close(read)

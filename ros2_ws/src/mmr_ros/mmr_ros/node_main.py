@@ -14,6 +14,7 @@ from collections.abc import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from mmr_ros.executor import LeanExecutor
 
@@ -28,6 +29,7 @@ __all__ = [
     'NodeFault',
     'spin',
     'spin_node',
+    'rt_priority_asked',
     'take_rt_priority',
     'watch_parent',
 ]
@@ -108,15 +110,12 @@ def watch_parent(period: float = 1.0) -> threading.Thread | None:
     return t
 
 
-def take_rt_priority(prog: str, environ=os.environ) -> str | None:
-    """Put this process in the round-robin real-time class at the priority :data:`RT_PRIORITY_ENV`
-    names (1..99; unset, empty or 0: left alone), before rclpy starts its threads so that every
-    thread of the node inherits it. Returns the line it printed on stderr (the node's log), or
-    None. Refused (neither root nor CAP_SYS_NICE, nor an RLIMIT_RTPRIO that high): the node runs
-    at normal priority and says so. Raises ValueError for a value that is not 0..99."""
+def rt_priority_asked(environ=os.environ) -> int:
+    """The SCHED_RR priority :data:`RT_PRIORITY_ENV` asks for (unset, empty or 0: 0, none).
+    Raises ValueError for a value that is not 0..99."""
     raw = environ.get(RT_PRIORITY_ENV, '').strip()
     if not raw:
-        return None
+        return 0
     try:
         priority = int(raw)
     except ValueError:
@@ -125,10 +124,34 @@ def take_rt_priority(prog: str, environ=os.environ) -> str | None:
         raise ValueError(
             f'{RT_PRIORITY_ENV}={raw!r}: expected 0 (none) or a SCHED_RR priority 1..99'
         )
+    return priority
+
+
+def take_rt_priority(prog: str, environ=os.environ) -> str | None:
+    """Put every thread of this process in the round-robin real-time class at the priority
+    :data:`RT_PRIORITY_ENV` names (:func:`rt_priority_asked`); threads started later inherit it
+    from the thread that starts them. Returns the line it printed on stderr (the node's log), or
+    None (nothing asked). Refused (neither root nor CAP_SYS_NICE, nor an RLIMIT_RTPRIO that
+    high): the process runs at normal priority and says so. Raises ValueError for a value that
+    is not 0..99.
+
+    :func:`spin_node` calls it once the node is built, just before it spins: a node's start-up
+    (imports, its model, the sim's world) in the real-time class took whole 100 ms round-robin
+    slices from the loop nodes already running on its core (CI: a controller's executor held
+    off 0.1 s at the start rejected its inputs as ahead of its stale clock)."""
+    priority = rt_priority_asked(environ)
     if priority == 0:
         return None
     try:
-        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(priority))
+        tids = [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        tids = [0]  # no /proc: this thread only
+    try:
+        for tid in tids:
+            try:
+                os.sched_setscheduler(tid, os.SCHED_RR, os.sched_param(priority))
+            except ProcessLookupError:
+                pass  # a thread that ended meanwhile
         line = f'{prog}: SCHED_RR priority {priority} ({RT_PRIORITY_ENV})'
     except (OSError, AttributeError) as exc:
         why = getattr(exc, 'strerror', None) or str(exc)
@@ -166,7 +189,7 @@ def spin_node(
     a :class:`NodeFault` out of a callback ends the node with exit code 3 and its message;
     anything else raised while the context is up is a real error and propagates.
     """
-    # Installed before rclpy.init, so rclpy's own handlers chain to these.
+    # Ours alone: rclpy.init below installs none (_StopSignalWake says why).
     signal.signal(signal.SIGINT, _on_stop_signal)
     signal.signal(signal.SIGTERM, _on_stop_signal)
     # SIGUSR1: every thread's stack on stderr (the node's log), from C, even while the main
@@ -177,18 +200,20 @@ def spin_node(
     # the signal's code (CI: a recorder's -11 in its shutdown left one log line, no stack).
     faulthandler.enable(all_threads=True)
     try:
-        take_rt_priority(prog)
+        rt_priority_asked()  # a bad value before anything starts
     except ValueError as e:
         print(f'{prog}: {e}', file=sys.stderr)
         sys.exit(1)
     watch_parent()
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = make_node()
     except ValueError as e:
         print(f'{prog}: {e}', file=sys.stderr)
         rclpy.try_shutdown()
         sys.exit(1)
+    take_rt_priority(prog)  # built: the loop's class from its first period on
+    wake = _StopSignalWake(node)
     fault: NodeFault | None = None
     try:
         run(node)
@@ -200,10 +225,55 @@ def spin_node(
         if rclpy.ok() and not _stopping:
             raise
     finally:
+        wake.close()
         _teardown(node, prog, fault)
     if fault is not None:
         print(f'{prog}: fault: {fault}', file=sys.stderr, flush=True)
         sys.exit(FAULT_EXIT_CODE)
+
+
+class _StopSignalWake:
+    """Wakes the node's executor when SIGINT or SIGTERM arrives, so that :func:`_on_stop_signal`
+    (a Python handler: it runs once the main thread is back in Python) ends the spin at once.
+
+    rclpy's own handlers do this from a C++ thread of theirs, which also shuts every context
+    down there, and it walks rclpy's list of guard conditions without a lock while the main
+    thread, leaving its spin, unregisters the executor's and frees that list (rclpy 7.1
+    ``signal_handler.cpp``: ``trigger_guard_conditions`` against ``unregister_sigint_guard_
+    condition``): CI, a controller's segfault in a thread with no Python frame, its main thread
+    just out of its spin, and a recorder's. So :func:`spin_node` starts rclpy without them
+    (``SignalHandlerOptions.NO``) and this takes their one needed part: Python's C handler writes
+    the signal to a wake-up pipe, a thread here reads it and triggers a guard condition of the
+    node (every executor waits on it), under a lock that :meth:`close` takes before the node is
+    destroyed."""
+
+    def __init__(self, node: Node) -> None:
+        self._read, write = os.pipe()
+        os.set_blocking(write, False)
+        self._write = write
+        self._lock = threading.Lock()
+        self._gc = node.create_guard_condition(lambda: None)
+        signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, name='stop_signal_wake', daemon=True).start()
+
+    def _watch(self) -> None:
+        try:
+            while os.read(self._read, 64):
+                with self._lock:
+                    if self._gc is None:
+                        return
+                    self._gc.trigger()
+        except OSError:
+            pass
+        finally:
+            os.close(self._read)
+
+    def close(self) -> None:
+        """No more wake-ups (the node and its guard condition go next)."""
+        signal.set_wakeup_fd(-1)
+        with self._lock:
+            self._gc = None
+        os.close(self._write)  # the reader sees the end
 
 
 def _teardown(node: Node, prog: str, fault: NodeFault | None) -> None:

@@ -126,10 +126,17 @@ def test_a_node_stuck_in_its_teardown_is_ended_with_its_stacks(tmp_path, how, co
 
 
 RT_PROBE = """
-import os
+import os, threading
 from mmr_ros.node_main import take_rt_priority
+# A thread started before (as rclpy's and Fast DDS's are, spin_node takes it once the node is
+# built): it is in the class too.
+ev = threading.Event()
+t = threading.Thread(target=ev.wait)
+t.start()
 line = take_rt_priority('probe')
-print(os.sched_getscheduler(0) == os.SCHED_RR, os.sched_getparam(0).sched_priority, line)
+same = os.sched_getscheduler(t.native_id) == os.sched_getscheduler(0)
+ev.set()
+print(os.sched_getscheduler(0) == os.SCHED_RR, os.sched_getparam(0).sched_priority, same, line)
 """
 
 
@@ -145,7 +152,8 @@ def _probe(value: str) -> subprocess.CompletedProcess:
 def test_a_node_takes_the_real_time_class_it_is_given_or_says_it_was_refused():
     got = _probe('3')
     assert got.returncode == 0, got.stderr
-    granted, priority, _ = got.stdout.split(' ', 2)
+    granted, priority, same, _ = got.stdout.split(' ', 3)
+    assert same == 'True', got.stdout  # every thread, not only the caller
     if granted == 'True':
         assert priority == '3'
         assert 'probe: SCHED_RR priority 3 (MMR_RT_PRIORITY)' in got.stderr
@@ -154,7 +162,7 @@ def test_a_node_takes_the_real_time_class_it_is_given_or_says_it_was_refused():
         assert 'the real-time class was refused' in got.stderr and 'normal priority' in got.stderr
     for off in ('0', '', ' '):
         got = _probe(off)
-        assert got.returncode == 0 and got.stdout.startswith('False 0 None'), (off, got)
+        assert got.returncode == 0 and got.stdout.startswith('False 0 True None'), (off, got)
 
 
 def test_a_bad_priority_is_refused_before_the_node_starts(monkeypatch):
