@@ -5,7 +5,7 @@ Run after ``source scripts/env.sh``, as root (network namespaces)::
 
     python bench/bench_network.py                     # the table of docs/network.md
     python bench/bench_network.py --duration 4 --rows 0/0/0 2/1/1
-    python bench/bench_network.py --realtime          # the same rows in real time
+    python bench/bench_network.py --realtime          # real time: ch4_exp_lab, 10 s
 
 Each row ``DELAY/JITTER/LOSS`` (one-way delay and its ± jitter [ms], frame loss [%]) builds a
 fresh :class:`mmr_bringup.netbed.NetBed` of five hosts (operator: ``mmr run``, recorder, state
@@ -16,6 +16,16 @@ object position RMS with the samples it is over (those after the 2 s settling, u
 run was stopped: that end differs from run to run, and so does the RMS, while the series are
 bit-identical, tests/test_network_system.py), the commands the sim missed, the real-time
 factor, the wall time and what the backend sent. Asserts nothing.
+
+In real time (``--realtime``; default scenario ``ch4_exp_lab``, the thesis's 15 ms lab rate: the
+design's 200 Hz does not hold in real time on a 2-core machine even on one host) the control
+loop runs in SCHED_RR (``mmr run``'s default) and the user-space switch one priority above it
+(a normal process beside the loop, the network too, runs only in its idle time); a probe on the
+backend's host (``loop_probe.py``, in the loop's class) measures the state -> command latency as
+the sim's host sees it (the state leaving it, the answering command arriving: two network hops
+and the controller's period) and the sim's period jitter; the first row is the same run on one
+host, and each row prints the deadline misses (all, and each controller's) and the commands
+the sim missed.
 """
 
 from __future__ import annotations
@@ -66,7 +76,8 @@ def run_row(scenario, duration, realtime, delay, jitter, loss, tmp: Path, one_ho
     """One row: a fresh bed (none for ``one_host``), the round trip, the run; in real time a
     probe (loop_probe.py) on the backend's host, in the loop's class, beside the sim."""
     tag = 'one' if one_host else f'{delay:g}_{jitter:g}_{loss:g}'
-    out = tmp / f'run_{tag}_{"rt" if realtime else "ls"}'
+    tmp = Path(tempfile.mkdtemp(prefix=f'{tag}_', dir=tmp))  # a row given twice: two runs
+    out = tmp / f'run_{"rt" if realtime else "ls"}'
     domain = str(random.randint(200, 232))
     bed = None
     if not one_host:
@@ -159,8 +170,9 @@ def main() -> int:
         )
         print(
             '| delay / jitter / loss | round trip p50 / p99 [ms] (back) | ended | position RMS '
-            '[mm] (samples) | state -> command p50 / p99 [ms] | sim period jitter p99 [ms] | '
-            'deadline misses (controllers) | sim missed | RTF |'
+            '[mm] (samples) | state -> command p50 / p99 [ms] (n) | sim period jitter p99 [ms] | '
+            'controllers\' deadline misses | periods without a fresh command since the start '
+            '(mmr1, mmr2) | RTF |'
         )
         print('|---|---|---|---|---|---|---|---|---|')
     else:
@@ -187,12 +199,14 @@ def main() -> int:
                 lat = pr.get('state_to_command_ms', {})
                 jit = pr.get('sim_period_jitter_ms', {})
                 ctl = m.get('deadline_misses_controllers') or {}
+                since = m.get('since_start') or {}
+                missed = ', '.join(map(str, (since.get('missed_commands') or {}).values()))
                 print(
                     f'| {label} | {trip} | {_ended(m, res["rc"])} | {_rms(m)} '
                     f'| {lat.get("p50", float("nan")):.2f} / {lat.get("p99", float("nan")):.2f} '
                     f'({lat.get("n", 0)}) | {jit.get("p99", float("nan")):.2f} '
-                    f'| {m.get("deadline_misses")} ({", ".join(map(str, ctl.values()))}) '
-                    f'| {m.get("missed_commands_sim")} | {rtf:.3f} |',
+                    f'| {", ".join(map(str, ctl.values()))} '
+                    f'| {missed or "n/a"} of {since.get("periods", "n/a")} | {rtf:.3f} |',
                     flush=True,
                 )
             else:

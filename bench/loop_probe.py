@@ -58,6 +58,9 @@ def main(argv: list[str] | None = None) -> int:
         'controller_period_jitter_ms': summary(_jitter(commands, args.period)),
         'state_to_command_ms': summary(_latency(states, commands)),
         'probe_cpu_s': probe.cpu,
+        # (arrival [s, monotonic], stamp [ns]) of every sample, for a closer look.
+        'states': states,
+        'commands': commands,
     }
     args.out.write_text(json.dumps(result, indent=1))
     return 0

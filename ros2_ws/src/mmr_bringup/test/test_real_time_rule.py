@@ -2,21 +2,33 @@
 """When ``mmr run`` fails a real-time run for not keeping real time (``cli._behind_real_time``),
 from the sim's /sim/status at the start of the trajectory and now."""
 
-from mmr_bringup.cli import LATE_MIN_STEPS, LATE_SHARE, MISS_MIN_STEPS, MISS_SHARE, _RunStart
+from mmr_bringup.cli import (
+    LATE_MIN_STEPS,
+    LATE_SHARE,
+    MISS_MIN_STEPS,
+    MISS_SHARE,
+    START_GRACE_S,
+    _RunStart,
+)
 from mmr_bringup.cli import _behind_real_time as behind
 from mmr_msgs.msg import SimStatus
 
 
-def status(step: int, missed=(0, 0), late: int = 0, mode: str = 'realtime') -> SimStatus:
-    return SimStatus(
+def status(
+    step: int, missed=(0, 0), late: int = 0, mode: str = 'realtime', period: float = 0.005
+) -> SimStatus:
+    m = SimStatus(
         mode=mode,
         step=step,
-        control_period=0.005,
+        control_period=period,
         robot_names=['mmr1', 'mmr2'],
         missed_commands=list(missed),
         late_periods=late,
         real_time_factor=0.8,
     )
+    ns = round(step * period * 1e9)  # stamped with the sim time of its step
+    m.header.stamp.sec, m.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    return m
 
 
 def test_a_robot_whose_commands_miss_too_many_periods_fails_the_run():
@@ -47,7 +59,7 @@ def test_lockstep_and_a_run_not_started_are_never_behind():
     assert behind(status(0, mode='lockstep'), lock) is None
 
 
-def test_the_rules_count_from_the_first_status_sent_after_the_trajectory_started():
+def test_the_rules_count_from_half_a_second_after_the_first_status_sent_after_the_start():
     start = _RunStart()
     held = status(100, missed=(100, 100))  # the held start: every period a miss
     assert start.update(False, held) is None
@@ -55,16 +67,38 @@ def test_the_rules_count_from_the_first_status_sent_after_the_trajectory_started
     assert start.update(True, held) is None
     assert start.update(True, held) is None  # no new status yet
     after = status(120, missed=(112, 113))  # the periods up to the start were still misses
-    assert start.update(True, after) is after
-    assert start.update(True, status(140, missed=(112, 113))) is after  # kept from then on
-    # Counted from `after`, 40 periods all in time do not fail the run; counted from `held`
-    # (as before) its 12-13 pre-start misses did.
+    assert start.update(True, after) is None  # the first after the start: the grace begins
+    grace = round(START_GRACE_S / 0.005)
+    early = status(120 + grace - 20, missed=(118, 119))  # the first references on their way
+    assert start.update(True, early) is None
+    base = status(120 + grace, missed=(118, 119))
+    assert start.update(True, base) is base
+    assert start.update(True, status(400, missed=(118, 119))) is base  # kept from then on
+    # Counted from `base`, 40 periods all in time do not fail the run; counted from `held`
+    # (as before d2fb428) its pre-start misses did, and from `after` the first references' 6.
     n = MISS_MIN_STEPS
-    now = status(120 + n, missed=(112, 113))
-    assert behind(after, now) is None
+    assert behind(base, status(120 + grace + n, missed=(118, 119))) is None
     assert behind(held, status(100 + n, missed=(112, 113))) is not None
-    # No status at all when it started: the first one that comes is the base.
+    assert behind(after, status(120 + n, missed=(118, 119))) is not None
+    # No status at all when it started: the first one that comes starts the grace.
     start = _RunStart()
     assert start.update(True, None) is None
-    first = status(5)
-    assert start.update(True, first) is first
+    assert start.update(True, status(5)) is None
+    late = status(5 + grace)
+    assert start.update(True, late) is late
+
+
+def test_metrics_count_the_misses_since_the_start_not_the_held_start_before_it():
+    """metrics.json's since_start: from the first status after the trajectory started; the
+    sim's own counters include the held start (every period a miss until the references)."""
+    from mmr_bringup.cli import since_start
+
+    held = status(step=160, missed=(160, 160), late=0)  # 2.4 s held at 15 ms, all missed
+    end = status(step=493, missed=(164, 161), late=2)
+    assert since_start(held, end) == {
+        'periods': 333,
+        'late_periods': 2,
+        'missed_commands': {'mmr1': 4, 'mmr2': 1},
+    }
+    assert since_start(None, end) is None  # never started (or no sim: the hw backend)
+    assert since_start(held, status(step=200, missed=(1, 2, 3))) is None  # not the same team
