@@ -79,7 +79,7 @@ def _graph(context):
     )
     from mmr_bringup.recorder import ros2_bag_record_command
     from mmr_control.scenario import Scenario
-    from mmr_ros.node_main import RT_PRIORITY_ENV
+    from mmr_ros.rt_priority import RT_PRIORITY_ENV
 
     arg = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
     scenario = Scenario.load(

@@ -763,7 +763,9 @@ def run(args: argparse.Namespace) -> int:
                     'law': scenario.law,
                     'robots': len(scenario.robots),
                     'rt_priority': rt_priority,
-                    'since_start': since_start(run_start.status, monitor.sim_status),
+                    'since_start': since_start(
+                        run_start.status, monitor.sim_status, run_start.first
+                    ),
                     'exit_codes': codes,
                     **({'twin': twin_summary} if twin else {}),
                 }
@@ -812,7 +814,7 @@ LATE_MIN_STEPS = 200
 MISS_SHARE = 0.10
 MISS_MIN_STEPS = 40
 #: ... both counted from this long [s of sim time] after the trajectory's start (_RunStart).
-START_GRACE_S = 0.5
+START_GRACE_S = 1.5
 
 
 class _RunStart:
@@ -822,16 +824,17 @@ class _RunStart:
     from it charged the run with up to that long of the held start before the trajectory, every
     period a miss (every robot waits for its first reference): at 200 Hz up to 20 of the 40
     periods the rule first judges (MISS_MIN_STEPS). The grace leaves out the start's transient
-    (the world is held until every robot has commanded, the first references on their way):
-    ch4_exp_lab in real time across the network test bed at 2 ms +- 1 ms a hop failed 3 of 3
-    runs without it (7-13 of the first 42 periods at 15 ms without a fresh command) and
-    completed 3 of 3 with it; a later bench on a slower machine still failed at 1 ms
-    (docs/network.md)."""
+    (the world held until every robot has commanded, the first references on their way, the
+    nodes' first periods): ch4_exp_lab in real time across the network test bed (1 ms a hop,
+    recorded) missed 13 and 8 commands in the first 1.6 s after the coordinator started running
+    and none in the 4 s after; without a grace such runs failed the rule 3 of 3 times at 2 ms
+    +- 1 ms (7-13 of the first 42 periods at 15 ms), with half a second still often
+    (docs/network.md). The misses in the grace are kept apart (:func:`since_start`)."""
 
     def __init__(self) -> None:
         self.armed = False
         self.stale = None  # the status in hand when the trajectory started
-        self.first_ns = None  # the stamp of the first one sent after it
+        self.first = None  # the first one sent after it
         self.status = None
 
     def update(self, running: bool, status):
@@ -841,32 +844,42 @@ class _RunStart:
             if not self.armed:
                 self.armed, self.stale = True, status
             elif status is not None and status is not self.stale:
-                ns = status.header.stamp.sec * 1_000_000_000 + status.header.stamp.nanosec
-                if self.first_ns is None:
-                    self.first_ns = ns
-                if ns - self.first_ns >= START_GRACE_S * 1e9:
+                if self.first is None:
+                    self.first = status
+                if _stamp_s(status) - _stamp_s(self.first) >= START_GRACE_S - 1e-9:
                     self.status = status
         return self.status
 
 
-def since_start(first, last) -> dict[str, Any] | None:
+def _stamp_s(status) -> float:
+    return status.header.stamp.sec + 1e-9 * status.header.stamp.nanosec
+
+
+def _missed(a, b) -> dict[str, int]:
+    return {
+        r: int(y - x)
+        for r, x, y in zip(b.robot_names, a.missed_commands, b.missed_commands, strict=True)
+    }
+
+
+def since_start(first, last, grace=None) -> dict[str, Any] | None:
     """What a real-time sim counted from the start of the trajectory on (``first``, the
-    :class:`_RunStart` status) to ``last``: its periods, those that began late and, per robot,
-    those without a fresh command. ``missed_commands_sim`` counts from the sim's start, the
-    held start before the trajectory included (every period a miss until the first
+    :class:`_RunStart` baseline) to ``last``: its periods, those that began late and, per robot,
+    those without a fresh command; with ``grace`` (the first status after the start) also each
+    robot's misses in the grace before ``first``. ``missed_commands_sim`` counts from the sim's
+    start, the held start before the trajectory included (every period a miss until the first
     references: 2.4 s, 320 of them, in a 5 s ch4_exp_lab run that missed 4 after its start)."""
     if first is None or last is None or len(first.missed_commands) != len(last.missed_commands):
         return None
-    return {
+    out = {
         'periods': int(last.step - first.step),
         'late_periods': int(last.late_periods - first.late_periods),
-        'missed_commands': {
-            r: int(b - a)
-            for r, a, b in zip(
-                last.robot_names, first.missed_commands, last.missed_commands, strict=True
-            )
-        },
+        'missed_commands': _missed(first, last),
     }
+    if grace is not None and len(grace.missed_commands) == len(first.missed_commands):
+        out['grace_s'] = START_GRACE_S
+        out['grace_missed_commands'] = _missed(grace, first)
+    return out
 
 
 def _behind_real_time(first, last) -> str | None:

@@ -55,7 +55,7 @@ TEAM_STOP_REALTIME_S = 0.5
 
 #: The SCHED_RR priority the control loop's nodes (sim, coordinator, controllers) take in a
 #: real-time sim run (``mmr run --rt-priority``, the launch file's ``rt_priority``; the nodes
-#: take it themselves: mmr_ros.node_main.take_rt_priority), below the lab twin's
+#: take it themselves: mmr_ros.rt_priority.take_rt_priority), below the lab twin's
 #: (mmr_sim.twin.RT_PRIORITY). Measured on this 2-core machine (docs/sim.md "Real time"):
 #: ch4_exp_lab at 15 ms in real time, recorded, failed 5 of 10 runs at normal priority (its
 #: commands missed 5-8 of the first 43 periods, or its periods began over 15 ms late), and ran

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import yaml
 
-from mmr_ros.node_main import RT_PRIORITY_ENV
+from mmr_ros.rt_priority import RT_PRIORITY_ENV
 
 __all__ = ['NetBed', 'available', 'main']
 

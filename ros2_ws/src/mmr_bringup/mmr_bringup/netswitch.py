@@ -15,7 +15,7 @@ overtake each other as on a real network with jitter), or dropped with probabili
 delay between two hosts is therefore ``delay``, a ping's round
 trip ``2 delay``. SIGTERM/SIGINT end it; it prints what it forwarded and dropped to stderr.
 
-With ``MMR_RT_PRIORITY`` set (:func:`mmr_ros.node_main.take_rt_priority`) it takes that SCHED_RR
+With ``MMR_RT_PRIORITY`` set (:func:`mmr_ros.rt_priority.take_rt_priority`) it takes that SCHED_RR
 priority first: beside a control loop in the real-time class (``mmr run --realtime``) a normal
 process, the network included, runs only in the loop's idle time (netbed gives it the loop's
 priority + 1, as a kernel's network processing would be above it).
@@ -32,7 +32,7 @@ import socket
 import sys
 import time
 
-from mmr_ros.node_main import take_rt_priority
+from mmr_ros.rt_priority import take_rt_priority
 
 __all__ = ['Impairment', 'Switch', 'main']
 

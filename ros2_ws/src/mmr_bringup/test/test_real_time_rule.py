@@ -59,7 +59,7 @@ def test_lockstep_and_a_run_not_started_are_never_behind():
     assert behind(status(0, mode='lockstep'), lock) is None
 
 
-def test_the_rules_count_from_half_a_second_after_the_first_status_sent_after_the_start():
+def test_the_rules_count_from_a_grace_after_the_first_status_sent_after_the_start():
     start = _RunStart()
     held = status(100, missed=(100, 100))  # the held start: every period a miss
     assert start.update(False, held) is None
@@ -101,4 +101,10 @@ def test_metrics_count_the_misses_since_the_start_not_the_held_start_before_it()
         'missed_commands': {'mmr1': 4, 'mmr2': 1},
     }
     assert since_start(None, end) is None  # never started (or no sim: the hw backend)
+    # With the first status after the start, the misses of the grace are kept apart.
+    grace = status(step=150, missed=(150, 150))
+    got = since_start(held, end, grace)
+    assert got['grace_s'] == START_GRACE_S
+    assert got['grace_missed_commands'] == {'mmr1': 10, 'mmr2': 10}
+    assert got['missed_commands'] == {'mmr1': 4, 'mmr2': 1}
     assert since_start(held, status(step=200, missed=(1, 2, 3))) is None  # not the same team

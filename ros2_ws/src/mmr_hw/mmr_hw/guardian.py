@@ -35,7 +35,7 @@ from dynamixel_sdk import PacketHandler
 from mmr_hw.dynamixel_bus import broadcast_torque_off
 from mmr_hw.errors import HwError
 from mmr_hw.transport import UrlPortHandler
-from mmr_ros.node_main import take_rt_priority
+from mmr_ros.rt_priority import take_rt_priority
 
 #: Each write sequence is sent this many times [-].
 REPEATS = 3

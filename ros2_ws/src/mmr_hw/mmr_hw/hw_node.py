@@ -35,8 +35,9 @@ from mmr_hw.hw_config import NODE_PARAMS, ROBOT_PARAMS, HwConfig, load_config_fi
 from mmr_hw.hw_core import HardwareCore, HwState, OdometrySample
 from mmr_msgs.msg import JointEffortCommand, ObjectState
 from mmr_ros.estop import ESTOP_FAULT, EmergencyStop
-from mmr_ros.node_main import RT_PRIORITY_ENV, rt_priority_asked, spin_node
+from mmr_ros.node_main import spin_node
 from mmr_ros.qos import CONTROL, STATE, STATUS
+from mmr_ros.rt_priority import RT_PRIORITY_ENV, rt_priority_asked
 
 
 class HwNode(Node):

@@ -17,6 +17,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from mmr_ros.executor import LeanExecutor
+from mmr_ros.rt_priority import RT_PRIORITY_ENV, rt_priority_asked, take_rt_priority
 
 __all__ = [
     'FAULT_EXIT_CODE',
@@ -36,10 +37,6 @@ __all__ = [
 
 #: Set by ``mmr run`` (and the formation runner) to their own pid in every node's environment.
 PARENT_ENV = 'MMR_PARENT_PID'
-
-#: Set by ``mmr run --rt-priority`` in the environment of the control loop's nodes of a real-time
-#: run (docs/sim.md "Real time"): the SCHED_RR priority 1..99 each takes at its start.
-RT_PRIORITY_ENV = 'MMR_RT_PRIORITY'
 
 #: Exit code of a node that stopped on a :class:`NodeFault` (1: bad parameter or crash).
 FAULT_EXIT_CODE = 3
@@ -108,59 +105,6 @@ def watch_parent(period: float = 1.0) -> threading.Thread | None:
     t = threading.Thread(target=watch, name='watch_parent', daemon=True)
     t.start()
     return t
-
-
-def rt_priority_asked(environ=os.environ) -> int:
-    """The SCHED_RR priority :data:`RT_PRIORITY_ENV` asks for (unset, empty or 0: 0, none).
-    Raises ValueError for a value that is not 0..99."""
-    raw = environ.get(RT_PRIORITY_ENV, '').strip()
-    if not raw:
-        return 0
-    try:
-        priority = int(raw)
-    except ValueError:
-        priority = -1
-    if not 0 <= priority <= 99:
-        raise ValueError(
-            f'{RT_PRIORITY_ENV}={raw!r}: expected 0 (none) or a SCHED_RR priority 1..99'
-        )
-    return priority
-
-
-def take_rt_priority(prog: str, environ=os.environ) -> str | None:
-    """Put every thread of this process in the round-robin real-time class at the priority
-    :data:`RT_PRIORITY_ENV` names (:func:`rt_priority_asked`); threads started later inherit it
-    from the thread that starts them. Returns the line it printed on stderr (the node's log), or
-    None (nothing asked). Refused (neither root nor CAP_SYS_NICE, nor an RLIMIT_RTPRIO that
-    high): the process runs at normal priority and says so. Raises ValueError for a value that
-    is not 0..99.
-
-    :func:`spin_node` calls it once the node is built, just before it spins: a node's start-up
-    (imports, its model, the sim's world) in the real-time class took whole 100 ms round-robin
-    slices from the loop nodes already running on its core (CI: a controller's executor held
-    off 0.1 s at the start rejected its inputs as ahead of its stale clock)."""
-    priority = rt_priority_asked(environ)
-    if priority == 0:
-        return None
-    try:
-        tids = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        tids = [0]  # no /proc: this thread only
-    try:
-        for tid in tids:
-            try:
-                os.sched_setscheduler(tid, os.SCHED_RR, os.sched_param(priority))
-            except ProcessLookupError:
-                pass  # a thread that ended meanwhile
-        line = f'{prog}: SCHED_RR priority {priority} ({RT_PRIORITY_ENV})'
-    except (OSError, AttributeError) as exc:
-        why = getattr(exc, 'strerror', None) or str(exc)
-        line = (
-            f'{prog}: {RT_PRIORITY_ENV}={priority}: the real-time class was refused ({why}): '
-            'normal priority'
-        )
-    print(line, file=sys.stderr, flush=True)
-    return line
 
 
 def spin(node: Node, batch_period: float = 0.0) -> None:
@@ -241,7 +185,8 @@ class _StopSignalWake:
     thread, leaving its spin, unregisters the executor's and frees that list (rclpy 7.1
     ``signal_handler.cpp``: ``trigger_guard_conditions`` against ``unregister_sigint_guard_
     condition``): CI, a controller's segfault in a thread with no Python frame, its main thread
-    just out of its spin, and a recorder's. So :func:`spin_node` starts rclpy without them
+    just out of its spin (a recorder's -11 at Ctrl-C before left no stack to tell). So
+    :func:`spin_node` starts rclpy without them
     (``SignalHandlerOptions.NO``) and this takes their one needed part: Python's C handler writes
     the signal to a wake-up pipe, a thread here reads it and triggers a guard condition of the
     node (every executor waits on it), under a lock that :meth:`close` takes before the node is
