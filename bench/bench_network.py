@@ -24,8 +24,9 @@ loop runs in SCHED_RR (``mmr run``'s default) and the user-space switch one prio
 backend's host (``loop_probe.py``, in the loop's class) measures the state -> command latency as
 the sim's host sees it (the state leaving it, the answering command arriving: two network hops
 and the controller's period) and the sim's period jitter; the first row is the same run on one
-host, and each row prints the deadline misses (all, and each controller's) and the commands
-the sim missed.
+host, and each row prints the controllers' own deadline misses and each robot's periods
+without a fresh command since the start (``metrics.json`` ``since_start``: from the real-time
+rule's grace on).
 """
 
 from __future__ import annotations

@@ -361,7 +361,7 @@ def test_odometry_keeps_the_base_rate_through_lost_telemetry(rig):
     assert len(stamps) > 10, stamps
     # No gap of 0.1 s of the node's own progress: its control periods between two odometry
     # messages, counted by its joint states (stamped alike, one per period). Not in seconds of
-    # the wall: a busy machine once held the whole node 0.25 s (CI), no period ran in it.
+    # the wall, where a busy CI once gave a 0.25 s gap (whose cause was not recorded).
     js = np.array([_secs(m) for m in probe.js])
     periods = [np.count_nonzero((js > a) & (js < b)) for a, b in itertools.pairwise(stamps)]
     assert max(periods) < 0.1 * CONTROL_RATE, (max(periods), np.diff(stamps).max())
