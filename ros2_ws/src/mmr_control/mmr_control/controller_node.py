@@ -34,11 +34,11 @@ from sensor_msgs.msg import JointState
 from mmr_control.force_observer import ForceObserver, observer_model
 from mmr_control.inbox import PeriodInbox
 from mmr_control.input_check import (
+    ClockWatch,
     joint_state_fault,
     output_fault,
     period_fault,
     stalest,
-    stamp_fault,
 )
 from mmr_control.laws import make_robot_controller
 from mmr_control.laws.base import RobotReference, RobotState
@@ -115,6 +115,8 @@ class ControllerNode(Node):
         self.rejected_inputs = 0  # inputs refused by mmr_control.input_check [-]
         self._rejected_in_row = 0  # control periods in a row run on a held command [-]
         self._max_ahead_ns = max(MAX_AHEAD_NS, 4 * self.period_ns)
+        # A clock that has not moved for 2 periods is this node's own lateness (ClockWatch).
+        self._clock_watch = ClockWatch(2.0 * self.period)
         self._arrived: dict[str, float] = {}  # input -> time.monotonic() it last arrived
         self._held_for: str | None = None  # timer mode: the silent input commands wait for
         self._steps = 0
@@ -185,7 +187,9 @@ class ControllerNode(Node):
         now = self.get_clock().now().nanoseconds
         if now == 0:
             return False  # sim time not received yet: nothing to compare with
-        fault = stamp_fault(stamp_ns(m.header), now, self._max_ahead_ns)
+        fault = self._clock_watch.fault(
+            stamp_ns(m.header), now, self._max_ahead_ns, time.monotonic()
+        )
         if fault is not None:
             self._reject(f'{name} {fault}')
             return True

@@ -88,6 +88,30 @@ def stamp_fault(stamp_ns: int, now_ns: int, max_ahead_ns: int) -> str | None:
     return None
 
 
+class ClockWatch:
+    """When a node's own clock (sim time from ``/clock``) last moved, in wall time: an input
+    stamped ahead of a clock that has not moved for ``stale_s`` is this node late in taking its
+    ``/clock`` (its executor held off), not an input from the future. CI: a controller held off
+    about 0.1 s at a real-time run's start took the sim's queued joint states, 0.105 s newer
+    than the tick it had last taken, and was failed for rejecting them."""
+
+    def __init__(self, stale_s: float) -> None:
+        self.stale_s = stale_s
+        self._clock_ns: int | None = None
+        self._since = 0.0  # wall time [s] at which _clock_ns was first seen
+
+    def fault(self, stamp_ns: int, now_ns: int, max_ahead_ns: int, wall: float) -> str | None:
+        """:func:`stamp_fault`, or None while the clock ``now_ns`` has not moved for
+        ``stale_s`` of wall time ``wall`` [s] (the node's timer on that clock acts on the
+        newest input once it moves; a stamp still ahead then is judged then)."""
+        if now_ns != self._clock_ns:
+            self._clock_ns, self._since = now_ns, wall
+        fault = stamp_fault(stamp_ns, now_ns, max_ahead_ns)
+        if fault is not None and wall - self._since > self.stale_s:
+            return None
+        return fault
+
+
 def stalest(arrived: Mapping[str, float], now: float) -> tuple[str, float] | None:
     """The input that arrived longest ago and its silence ``now - arrival`` [s] (monotonic
     clock: no stamp, so clock offsets between hosts do not matter); None before any."""

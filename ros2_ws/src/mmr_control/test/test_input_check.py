@@ -81,6 +81,25 @@ def test_stamp_ahead():
     assert stamp_fault(0, 10**12, 50_000_000) is None  # old is not "ahead" (staleness: open)
 
 
+def test_an_input_ahead_of_a_clock_that_stopped_moving_is_the_nodes_own_lateness():
+    from mmr_control.input_check import ClockWatch
+
+    period, ahead = 0.015, 60_000_000
+    w = ClockWatch(2 * period)
+    t0 = 1_000_000_000
+    # The clock moving every period: a stamp 0.105 s ahead is a fault.
+    for k in range(5):
+        assert w.fault(t0 + k * 15_000_000, t0 + k * 15_000_000, ahead, 10.0 + k * period) is None
+    now = t0 + 4 * 15_000_000
+    assert 'ahead' in w.fault(now + 105_000_000, now, ahead, 10.0 + 4 * period + 0.001)
+    # The node held off 0.1 s without taking a /clock tick, then the sim's queued states: its
+    # clock has not moved for longer than two periods: not the input's fault.
+    assert w.fault(now + 105_000_000, now, ahead, 10.0 + 4 * period + 0.1) is None
+    # The clock moves again: the same stamp, still ahead of it, is a fault again.
+    now2 = now + 15_000_000
+    assert 'ahead' in w.fault(now2 + 105_000_000, now2, ahead, 10.0 + 4 * period + 0.101)
+
+
 def test_stalest_input():
     from mmr_control.input_check import stalest
 
