@@ -91,9 +91,10 @@ def stamp_fault(stamp_ns: int, now_ns: int, max_ahead_ns: int) -> str | None:
 class ClockWatch:
     """When a node's own clock (sim time from ``/clock``) last moved, in wall time: an input
     stamped ahead of a clock that has not moved for ``stale_s`` is this node late in taking its
-    ``/clock`` (its executor held off), not an input from the future. CI: a controller held off
-    about 0.1 s at a real-time run's start took the sim's queued joint states, 0.105 s newer
-    than the tick it had last taken, and was failed for rejecting them."""
+    ``/clock`` (its executor held off, or its ``/clock`` samples late), not an input from the
+    future. CI, twice: a controller's clock 0.105 s behind the sim's joint states during a
+    real-time run's held start, the run failed for rejecting them (what held the clock back
+    was not established)."""
 
     def __init__(self, stale_s: float) -> None:
         self.stale_s = stale_s
