@@ -13,6 +13,7 @@ the faults come 0.1 s after the physics starts.
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import time
@@ -150,8 +151,16 @@ def test_a_short_silence_and_a_corrupted_burst_are_ridden_through(tmp_path, ros_
     ], faults
     assert [f[0] for f in faults] == pytest.approx([1.0, 1.2, 2.5], abs=0.05), faults
     # The team never stopped: all eight servos in torque mode through the run (its end is
-    # the graph's stop, then the safe state the twin records after it).
-    until = released + 4.5
+    # the graph's stop, then the safe state the twin records after it): up to 0.1 s before the
+    # trajectory's end, from the coordinator's start (wall time on hw). Not the twin's release
+    # + 4.5 s: on a slow CI the release came 1.1 s after that start, the end's safe state 3.98 s
+    # after the release.
+    started = re.search(
+        r'running from t = ([0-9.]+) s', (out / 'logs' / 'coordinator.log').read_text()
+    )
+    assert started, 'the coordinator never started the trajectory'
+    until = float(started.group(1)) + 5.0 - 0.1
+    assert until > released + 2.5 + 0.5, (until, released)  # the faults are inside it
     on = [sum(v) for w, v in zip(record['wall'], record['torque_on'], strict=True) if w < until]
     assert on and min(on) == 8, sorted(set(on))
     # The burst: every corrupted frame the twin sent was dropped and counted by the hw node
