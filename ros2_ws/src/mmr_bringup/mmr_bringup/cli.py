@@ -67,6 +67,7 @@ from mmr_bringup.report_data import ReportError, read_run, run_metrics
 from mmr_bringup.scenarios import load_scenario, scenario_kind, shipped_scenarios
 from mmr_control.formation_config import FormationConfigError, FormationScenario
 from mmr_control.scenario import LAWS, WRENCH_SOURCES, Scenario, ScenarioError
+from mmr_ros.conversions import stamp_ns
 from mmr_ros.estop import ESTOP_FAULT
 from mmr_ros.node_main import (
     FINISHED_EXIT_CODES,
@@ -846,13 +847,10 @@ class _RunStart:
             elif status is not None and status is not self.stale:
                 if self.first is None:
                     self.first = status
-                if _stamp_s(status) - _stamp_s(self.first) >= START_GRACE_S - 1e-9:
+                elapsed = stamp_ns(status.header) - stamp_ns(self.first.header)
+                if elapsed >= START_GRACE_S * 1e9 - 1:
                     self.status = status
         return self.status
-
-
-def _stamp_s(status) -> float:
-    return status.header.stamp.sec + 1e-9 * status.header.stamp.nanosec
 
 
 def _missed(a, b) -> dict[str, int]:
